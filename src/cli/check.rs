@@ -1,0 +1,162 @@
+//! `multicontact check`: validate files, solve a posture per phase, summarise.
+
+use super::output::write_json;
+use super::CheckArgs;
+use crate::error::Error;
+use crate::model::posture::{solve_posture, Posture};
+use crate::model::Scenario;
+use serde_json::json;
+
+/// Largest posture residual (m, rad) and clearance violation (m) that `check` accepts.
+pub const POSTURE_ACCEPT: f64 = 1e-6;
+
+struct Report {
+    scenario: Scenario,
+    postures: Vec<Posture>,
+}
+
+pub fn run(args: &CheckArgs) -> Result<i32, Error> {
+    let mut reports = Vec::new();
+    let mut failures: Vec<String> = Vec::new();
+    for path in &args.scenarios {
+        let scenario = match Scenario::load(path) {
+            Ok(s) => s,
+            Err(e) => {
+                if args.scenarios.len() == 1 {
+                    return Err(e);
+                }
+                failures.push(e.to_string());
+                continue;
+            }
+        };
+        let mut postures: Vec<Posture> = Vec::new();
+        for (k, phase) in scenario.phases.iter().enumerate() {
+            let seed = postures.last().map(|p| p.q[3..].to_vec());
+            let p = solve_posture(&scenario, phase, seed.as_deref());
+            if p.residual > POSTURE_ACCEPT || p.clearance_violation > POSTURE_ACCEPT {
+                failures.push(format!(
+                    "{}: phases[{k}].stances: no posture meets these stances within the joint \
+                     bounds and clearances (best: closure residual {:.3e}, clearance violation \
+                     {:.3e} m)",
+                    path.display(),
+                    p.residual,
+                    p.clearance_violation
+                ));
+            }
+            postures.push(p);
+        }
+        if !args.out.quiet {
+            print_report(&scenario, &postures);
+        }
+        reports.push(Report { scenario, postures });
+    }
+    if let Some(json_path) = &args.out.json {
+        write_json(json_path, &summary(&reports))?;
+    }
+    if failures.is_empty() {
+        return Ok(0);
+    }
+    for f in &failures {
+        eprintln!("error: {f}");
+    }
+    Ok(2)
+}
+
+fn max_residual(postures: &[Posture]) -> f64 {
+    postures.iter().map(|p| p.residual).fold(0.0, f64::max)
+}
+
+fn summary(reports: &[Report]) -> serde_json::Value {
+    let scenarios: Vec<_> = reports
+        .iter()
+        .map(|r| {
+            let s = &r.scenario;
+            let m = &s.model;
+            let phases: Vec<_> = s
+                .phases
+                .iter()
+                .zip(&r.postures)
+                .map(|(ph, p)| {
+                    json!({
+                        "bodies": ph.stances.iter().map(|st| m.contacts[st.body].name.clone()).collect::<Vec<_>>(),
+                        "intervals": ph.intervals,
+                        "duration": {"min": ph.duration.min, "max": ph.duration.max, "initial": ph.duration.initial},
+                        "posture_residual": p.residual,
+                        "clearance_violation": p.clearance_violation,
+                        "posture": p.q,
+                    })
+                })
+                .collect();
+            json!({
+                "scenario": s.name,
+                "file": s.file.display().to_string(),
+                "robot": m.name,
+                "links": m.links.len(),
+                "joints": m.n_joints(),
+                "dof": m.dof(),
+                "mass": m.total_mass(),
+                "phases": s.phases.len(),
+                "intervals": s.total_intervals(),
+                "posture_residual": max_residual(&r.postures),
+                "phase_details": phases,
+            })
+        })
+        .collect();
+    json!({ "scenarios": scenarios })
+}
+
+fn print_report(s: &Scenario, postures: &[Posture]) {
+    let m = &s.model;
+    println!("{} ({}): {}", s.name, s.file.display(), s.description);
+    let bodies: Vec<String> = m
+        .contacts
+        .iter()
+        .map(|c| format!("{} ({} points)", c.name, c.points.len()))
+        .collect();
+    println!(
+        "  robot {}: {} links, {} joints, {} DoF, {:.2} kg; contact bodies: {}",
+        m.name,
+        m.links.len(),
+        m.n_joints(),
+        m.dof(),
+        m.total_mass(),
+        bodies.join(", ")
+    );
+    println!(
+        "  environment: g = {} m/s², μ = {}, surfaces: {}",
+        m.gravity,
+        s.friction,
+        s.surfaces.iter().map(|x| x.name.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    println!(
+        "  {} phases, {} intervals; posture per phase:",
+        s.phases.len(),
+        s.total_intervals()
+    );
+    println!(
+        "    {:>5}  {:<34} {:>9}  {:<22} {:>10}  {:>9}",
+        "phase", "bodies in stance", "intervals", "duration [min,max] s", "residual", "clearance"
+    );
+    for (k, (ph, p)) in s.phases.iter().zip(postures).enumerate() {
+        let names: Vec<&str> = ph
+            .stances
+            .iter()
+            .map(|st| m.contacts[st.body].name.as_str())
+            .collect();
+        let clear = if p.clearance_violation <= POSTURE_ACCEPT {
+            "ok".to_string()
+        } else {
+            format!("-{:.1e}", p.clearance_violation)
+        };
+        println!(
+            "    {:>5}  {:<34} {:>9}  {:<22} {:>10.1e}  {:>9}",
+            k,
+            names.join(", "),
+            ph.intervals,
+            format!("[{}, {}] ({})", ph.duration.min, ph.duration.max, ph.duration.initial),
+            p.residual,
+            clear
+        );
+    }
+    println!("  largest posture residual: {:.1e}", max_residual(postures));
+}

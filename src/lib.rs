@@ -1,0 +1,7 @@
+//! multicontact: dynamic multi-contact motions for planar robots, planned by optimal
+//! control and proved or disproved by open-loop replay in physics.
+
+pub mod cli;
+pub mod error;
+pub mod model;
+pub mod scalar;

@@ -1,0 +1,579 @@
+//! The scenario: robot, environment, planner settings and the sequence of contact
+//! phases (DESIGN.md, "Scenario file"), validated against the robot.
+
+use super::robot::Model;
+use super::surface::Surface;
+use super::toml_file;
+use crate::error::{finite, names, Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+// ---------------------------------------------------------------- the file, as written
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub name: String,
+    pub robot: String,
+    #[serde(default)]
+    pub description: String,
+    pub environment: EnvironmentFile,
+    #[serde(default)]
+    pub planner: PlannerFile,
+    pub phases: Vec<PhaseFile>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentFile {
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    pub friction: f64,
+    pub surfaces: Vec<SurfaceFile>,
+}
+
+fn default_gravity() -> f64 {
+    9.81
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceFile {
+    pub name: String,
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+}
+
+/// Every field optional; `None` takes the default of [`PlannerSettings`].
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerFile {
+    pub case: Option<u8>,
+    pub tangential_weight: Option<f64>,
+    pub transcription: Option<Transcription>,
+    pub taylor_order: Option<usize>,
+    pub grid_points: Option<usize>,
+    pub equality_order: Option<usize>,
+    pub base: Option<BaseMode>,
+    pub forces: Option<ForceMode>,
+    pub cost: Option<CostMode>,
+    pub clearance: Option<f64>,
+    pub max_iterations: Option<usize>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseFile {
+    pub intervals: usize,
+    pub duration: DurationFile,
+    pub stances: BTreeMap<String, [f64; 3]>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DurationFile {
+    pub min: f64,
+    pub max: f64,
+    pub initial: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transcription {
+    Taylor,
+    Grid,
+}
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BaseMode {
+    Computed,
+    Variables,
+}
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ForceMode {
+    Computed,
+    Variables,
+}
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CostMode {
+    Torque,
+    None,
+}
+
+// ---------------------------------------------------------------- resolved settings
+
+/// Taylor orders the interval transcription is compiled for.
+pub const TAYLOR_ORDERS: std::ops::RangeInclusive<usize> = 1..=12;
+
+/// The planner settings with every default resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlannerSettings {
+    /// Force weights: 1 uniform, 2 one β per body and phase, 3 one β per point and phase.
+    pub case: u8,
+    /// α: weight of tangential against normal force components.
+    pub tangential_weight: f64,
+    pub transcription: Transcription,
+    pub taylor_order: usize,
+    pub grid_points: usize,
+    pub equality_order: usize,
+    pub base: BaseMode,
+    pub forces: ForceMode,
+    pub cost: CostMode,
+    /// m, swing bodies above surfaces.
+    pub clearance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSettings {
+            case: 3,
+            tangential_weight: 10.0,
+            transcription: Transcription::Taylor,
+            taylor_order: 8,
+            grid_points: 10,
+            equality_order: 3,
+            base: BaseMode::Computed,
+            forces: ForceMode::Computed,
+            cost: CostMode::Torque,
+            clearance: 0.01,
+            max_iterations: 1000,
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Applies the fields a file (or the command line) sets, then validates.
+    pub fn resolve(file: &str, prefix: &str, p: &PlannerFile) -> Result<PlannerSettings> {
+        let d = PlannerSettings::default();
+        let s = PlannerSettings {
+            case: p.case.unwrap_or(d.case),
+            tangential_weight: p.tangential_weight.unwrap_or(d.tangential_weight),
+            transcription: p.transcription.unwrap_or(d.transcription),
+            taylor_order: p.taylor_order.unwrap_or(d.taylor_order),
+            grid_points: p.grid_points.unwrap_or(d.grid_points),
+            equality_order: p.equality_order.unwrap_or(d.equality_order),
+            base: p.base.unwrap_or(d.base),
+            forces: p.forces.unwrap_or(d.forces),
+            cost: p.cost.unwrap_or(d.cost),
+            clearance: p.clearance.unwrap_or(d.clearance),
+            max_iterations: p.max_iterations.unwrap_or(d.max_iterations),
+        };
+        let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
+        if !(1..=3).contains(&s.case) {
+            return Err(err("case", format!("must be 1, 2 or 3, got {}", s.case)));
+        }
+        finite(file, &format!("{prefix}tangential_weight"), &[s.tangential_weight])?;
+        if s.tangential_weight <= 0.0 {
+            return Err(err(
+                "tangential_weight",
+                format!("must be positive, got {}", s.tangential_weight),
+            ));
+        }
+        if !TAYLOR_ORDERS.contains(&s.taylor_order) {
+            return Err(err(
+                "taylor_order",
+                format!(
+                    "must be in {}..={}, got {}",
+                    TAYLOR_ORDERS.start(),
+                    TAYLOR_ORDERS.end(),
+                    s.taylor_order
+                ),
+            ));
+        }
+        if s.grid_points == 0 {
+            return Err(err("grid_points", "must be at least 1".into()));
+        }
+        if s.equality_order > s.taylor_order {
+            return Err(err(
+                "equality_order",
+                format!(
+                    "must not exceed taylor_order ({}), got {}",
+                    s.taylor_order, s.equality_order
+                ),
+            ));
+        }
+        finite(file, &format!("{prefix}clearance"), &[s.clearance])?;
+        if s.clearance < 0.0 {
+            return Err(err(
+                "clearance",
+                format!("must be >= 0 (m), got {}", s.clearance),
+            ));
+        }
+        if s.max_iterations == 0 {
+            return Err(err("max_iterations", "must be at least 1".into()));
+        }
+        Ok(s)
+    }
+}
+
+// ---------------------------------------------------------------- the validated scenario
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Duration {
+    pub min: f64,
+    pub max: f64,
+    pub initial: f64,
+}
+
+/// A contact body pinned to a target world pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stance {
+    /// Index into the robot's contact bodies.
+    pub body: usize,
+    /// Target world pose `(x, y, θ)` of the body's contact frame.
+    pub target: [f64; 3],
+    /// The surface the body rests on.
+    pub surface: usize,
+}
+
+#[derive(Debug, Clone)]
+pub struct Phase {
+    pub intervals: usize,
+    pub duration: Duration,
+    /// Sorted by contact body index (the robot file's order).
+    pub stances: Vec<Stance>,
+}
+
+impl Phase {
+    pub fn stance_of(&self, body: usize) -> Option<&Stance> {
+        self.stances.iter().find(|s| s.body == body)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub model: Model,
+    pub friction: f64,
+    pub surfaces: Vec<Surface>,
+    pub planner: PlannerSettings,
+    pub phases: Vec<Phase>,
+    /// The scenario file as given and the robot file it names (resolved path).
+    pub file: PathBuf,
+    pub robot_file: PathBuf,
+    /// The raw texts, kept so a plan can be rebuilt exactly from a log.
+    pub text: String,
+    pub robot_text: String,
+    /// The robot path as written in the scenario (relative to it).
+    pub robot_ref: String,
+}
+
+/// How far (m, rad) a stance target may sit off its surface.
+const ON_SURFACE_TOLERANCE: f64 = 1e-6;
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Scenario> {
+        let text = toml_file::read_text(path)?;
+        let file = path.display().to_string();
+        let raw: ScenarioFile = toml_file::parse(&file, &text)?;
+        let robot_path = path
+            .parent()
+            .unwrap_or_else(|| Path::new("."))
+            .join(&raw.robot);
+        if !robot_path.is_file() {
+            return Err(Error::input(
+                &file,
+                "robot",
+                format!("robot file '{}' not found", robot_path.display()),
+            ));
+        }
+        let robot_text = toml_file::read_text(&robot_path)?;
+        let model = Model::from_str(&robot_path.display().to_string(), &robot_text)?;
+        Scenario::from_parts(path, text, raw, robot_path, robot_text, model, None)
+    }
+
+    /// Builds from texts already read (a log's stored copies, say), with an optional
+    /// override of the planner fields.
+    pub fn from_texts(
+        path: &Path,
+        text: &str,
+        robot_path: &Path,
+        robot_text: &str,
+        planner: Option<&PlannerFile>,
+    ) -> Result<Scenario> {
+        let file = path.display().to_string();
+        let raw: ScenarioFile = toml_file::parse(&file, text)?;
+        let model = Model::from_str(&robot_path.display().to_string(), robot_text)?;
+        Scenario::from_parts(
+            path,
+            text.to_string(),
+            raw,
+            robot_path.to_path_buf(),
+            robot_text.to_string(),
+            model,
+            planner,
+        )
+    }
+
+    fn from_parts(
+        path: &Path,
+        text: String,
+        raw: ScenarioFile,
+        robot_path: PathBuf,
+        robot_text: String,
+        model: Model,
+        planner_override: Option<&PlannerFile>,
+    ) -> Result<Scenario> {
+        let file = path.display().to_string();
+        let err = |p: String, m: String| Error::input(&file, p, m);
+        let env = &raw.environment;
+        finite(&file, "environment.gravity", &[env.gravity])?;
+        finite(&file, "environment.friction", &[env.friction])?;
+        if env.gravity < 0.0 {
+            return Err(err(
+                "environment.gravity".into(),
+                format!("must be >= 0 (m/s², acting along -y), got {}", env.gravity),
+            ));
+        }
+        if env.friction <= 0.0 {
+            return Err(err(
+                "environment.friction".into(),
+                format!("must be positive, got {}", env.friction),
+            ));
+        }
+        if env.surfaces.is_empty() {
+            return Err(err(
+                "environment.surfaces".into(),
+                "at least one surface is needed to stand on".into(),
+            ));
+        }
+        let mut surfaces: Vec<Surface> = Vec::new();
+        for (i, s) in env.surfaces.iter().enumerate() {
+            let p = format!("environment.surfaces[{i}]");
+            finite(&file, &format!("{p}.from"), &s.from)?;
+            finite(&file, &format!("{p}.to"), &s.to)?;
+            if surfaces.iter().any(|o| o.name == s.name) {
+                return Err(err(
+                    format!("{p}.name"),
+                    format!("duplicate surface name '{}'", s.name),
+                ));
+            }
+            let len = ((s.to[0] - s.from[0]).powi(2) + (s.to[1] - s.from[1]).powi(2)).sqrt();
+            if len < 1e-6 {
+                return Err(err(
+                    format!("{p}.to"),
+                    "a surface must have positive length (from and to coincide)".into(),
+                ));
+            }
+            surfaces.push(Surface::new(&s.name, s.from, s.to));
+        }
+
+        let mut planner = PlannerSettings::resolve(&file, "planner.", &raw.planner)?;
+        if let Some(o) = planner_override {
+            let merged = merge_planner(&raw.planner, o);
+            planner = PlannerSettings::resolve(&file, "planner.", &merged)?;
+        }
+
+        let model = model.with_gravity(env.gravity);
+        let body_names = || names(model.contacts.iter().map(|c| c.name.as_str()));
+        if raw.phases.is_empty() {
+            return Err(err("phases".into(), "a motion needs at least one phase".into()));
+        }
+        let mut phases: Vec<Phase> = Vec::with_capacity(raw.phases.len());
+        for (k, ph) in raw.phases.iter().enumerate() {
+            let p = format!("phases[{k}]");
+            if ph.intervals == 0 {
+                return Err(err(format!("{p}.intervals"), "must be at least 1".into()));
+            }
+            let d = ph.duration;
+            finite(&file, &format!("{p}.duration.min"), &[d.min])?;
+            finite(&file, &format!("{p}.duration.max"), &[d.max])?;
+            finite(&file, &format!("{p}.duration.initial"), &[d.initial])?;
+            if d.min <= 0.0 {
+                return Err(err(
+                    format!("{p}.duration.min"),
+                    format!("must be positive (s), got {}", d.min),
+                ));
+            }
+            if d.min > d.max {
+                return Err(err(
+                    format!("{p}.duration"),
+                    format!("bounds must be ordered: min {} > max {}", d.min, d.max),
+                ));
+            }
+            if d.initial < d.min || d.initial > d.max {
+                return Err(err(
+                    format!("{p}.duration.initial"),
+                    format!(
+                        "must lie within [min, max] = [{}, {}], got {}",
+                        d.min, d.max, d.initial
+                    ),
+                ));
+            }
+            if ph.stances.is_empty() {
+                return Err(err(
+                    format!("{p}.stances"),
+                    format!(
+                        "a phase needs at least one body in stance (bodies: {})",
+                        body_names()
+                    ),
+                ));
+            }
+            let mut stances = Vec::new();
+            for (body_name, target) in &ph.stances {
+                let sp = format!("{p}.stances.{body_name}");
+                let body = model.contact_index(body_name).ok_or_else(|| {
+                    err(
+                        sp.clone(),
+                        format!(
+                            "no contact body '{body_name}' in robot '{}' (it has: {})",
+                            model.name,
+                            body_names()
+                        ),
+                    )
+                })?;
+                finite(&file, &sp, target)?;
+                let surface = surface_under(&model, body, target, &surfaces)
+                    .map_err(|m| err(sp.clone(), m))?;
+                stances.push(Stance {
+                    body,
+                    target: *target,
+                    surface,
+                });
+            }
+            stances.sort_by_key(|s| s.body);
+            if let Some(prev) = phases.last() {
+                for s in &stances {
+                    if let Some(ps) = prev.stance_of(s.body) {
+                        if ps.target != s.target {
+                            let name = &model.contacts[s.body].name;
+                            return Err(err(
+                                format!("{p}.stances.{name}"),
+                                format!(
+                                    "'{name}' stays in stance from phases[{}] but its target \
+                                     moves from {:?} to {:?}: a body in contact cannot slide",
+                                    k - 1,
+                                    ps.target,
+                                    s.target
+                                ),
+                            ));
+                        }
+                    }
+                }
+                let same = prev.stances.len() == stances.len()
+                    && prev.stances.iter().zip(&stances).all(|(a, b)| a.body == b.body);
+                if same {
+                    return Err(err(
+                        format!("{p}.stances"),
+                        format!(
+                            "same bodies in stance as phases[{}]: consecutive phases must \
+                             differ by a contact made or broken (merge them)",
+                            k - 1
+                        ),
+                    ));
+                }
+            }
+            phases.push(Phase {
+                intervals: ph.intervals,
+                duration: Duration {
+                    min: d.min,
+                    max: d.max,
+                    initial: d.initial,
+                },
+                stances,
+            });
+        }
+
+        Ok(Scenario {
+            name: raw.name.clone(),
+            description: raw.description.clone(),
+            model,
+            friction: env.friction,
+            surfaces,
+            planner,
+            phases,
+            file: path.to_path_buf(),
+            robot_file: robot_path,
+            text,
+            robot_text,
+            robot_ref: raw.robot.clone(),
+        })
+    }
+
+    pub fn total_intervals(&self) -> usize {
+        self.phases.iter().map(|p| p.intervals).sum()
+    }
+}
+
+fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
+    PlannerFile {
+        case: o.case.or(base.case),
+        tangential_weight: o.tangential_weight.or(base.tangential_weight),
+        transcription: o.transcription.or(base.transcription),
+        taylor_order: o.taylor_order.or(base.taylor_order),
+        grid_points: o.grid_points.or(base.grid_points),
+        equality_order: o.equality_order.or(base.equality_order),
+        base: o.base.or(base.base),
+        forces: o.forces.or(base.forces),
+        cost: o.cost.or(base.cost),
+        clearance: o.clearance.or(base.clearance),
+        max_iterations: o.max_iterations.or(base.max_iterations),
+    }
+}
+
+/// The surface that carries every contact point of `body` at `target` with the
+/// body's normal along the surface's, or why there is none.
+fn surface_under(
+    model: &Model,
+    body: usize,
+    target: &[f64; 3],
+    surfaces: &[Surface],
+) -> std::result::Result<usize, String> {
+    let c = &model.contacts[body];
+    let (s, co) = target[2].sin_cos();
+    let points: Vec<[f64; 2]> = c
+        .points
+        .iter()
+        .map(|&x| [target[0] + co * x, target[1] + s * x])
+        .collect();
+    let mut best: Option<(f64, usize)> = None;
+    for (i, surf) in surfaces.iter().enumerate() {
+        let angle_err = wrap_angle(target[2] - surf.angle());
+        let off = points
+            .iter()
+            .map(|p| surf.distance_to_segment(*p))
+            .fold(0.0, f64::max);
+        if off <= ON_SURFACE_TOLERANCE && angle_err.abs() <= ON_SURFACE_TOLERANCE {
+            return Ok(i);
+        }
+        let score = off + angle_err.abs();
+        if best.is_none_or(|(b, _)| score < b) {
+            best = Some((score, i));
+        }
+    }
+    let (_, i) = best.expect("at least one surface");
+    let surf = &surfaces[i];
+    let off = points
+        .iter()
+        .map(|p| surf.distance_to_segment(*p))
+        .fold(0.0, f64::max);
+    Err(if off > ON_SURFACE_TOLERANCE {
+        format!(
+            "target {:?} puts contact points of '{}' {:.3e} m off the nearest surface '{}' \
+             (every contact point must lie on a surface)",
+            target, c.name, off, surf.name
+        )
+    } else {
+        format!(
+            "target angle {} does not match surface '{}' (its angle is {:.6} rad, modulo 2π): \
+             the body's normal must be the surface's",
+            target[2],
+            surf.name,
+            surf.angle()
+        )
+    })
+}
+
+/// Angle wrapped to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut r = a.rem_euclid(2.0 * std::f64::consts::PI);
+    if r > std::f64::consts::PI {
+        r -= 2.0 * std::f64::consts::PI;
+    }
+    r
+}
