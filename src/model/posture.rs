@@ -69,8 +69,10 @@ struct Residuals<'a> {
 }
 
 impl Residuals<'_> {
+    /// Closure rows, clearance rows, and a last row holding the base angle (a posture
+    /// preference, weighted only while pulling toward a natural posture).
     fn len(&self) -> usize {
-        3 * self.phase.stances.len() + self.points.len() * self.sc.surfaces.len()
+        3 * self.phase.stances.len() + self.points.len() * self.sc.surfaces.len() + 1
     }
 
     /// Closure residuals, then one clearance row per (point, surface): the depth below
@@ -96,6 +98,7 @@ impl Residuals<'_> {
                 k += 1;
             }
         }
+        out[k] = q[2];
     }
 }
 
@@ -215,17 +218,23 @@ impl<'a, 'b> Lm<'a, 'b> {
         let n = start.len();
         let mut q = start.to_vec();
         self.clamp(&mut q);
+        let last = self.res.len() - 1;
         let cost = |r: &[f64], q: &[f64]| {
-            let mut c: f64 = r.iter().map(|x| x * x).sum();
+            let mut c: f64 = r[..last].iter().map(|x| x * x).sum();
             if let Some(nom) = nominal {
                 c += w * w * q.iter().zip(nom).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+                c += w * w * r[last] * r[last];
             }
             c
         };
         let mut mu = 1e-3;
         let mut cur = cost(&self.residual(&q), &q);
         for _ in 0..iters {
-            let (r, jac) = self.jacobian(&q);
+            let (mut r, mut jac) = self.jacobian(&q);
+            // The preference row counts only while pulling toward the natural posture.
+            let pref = if nominal.is_some() { w } else { 0.0 };
+            r[last] *= pref;
+            jac.row_mut(last).scale_mut(pref);
             if nominal.is_none() && r.amax() < 1e-13 {
                 break;
             }
@@ -271,7 +280,8 @@ impl<'a, 'b> Lm<'a, 'b> {
         let r = self.residual(qj);
         let nc = 3 * self.res.phase.stances.len();
         let residual = r[..nc].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let clearance_violation = r[nc..].iter().fold(0.0f64, |a, x| a.max(-x));
+        let last = r.len() - 1;
+        let clearance_violation = r[nc..last].iter().fold(0.0f64, |a, x| a.max(-x));
         let bound_violation = qj
             .iter()
             .enumerate()
