@@ -22,7 +22,11 @@ impl fmt::Display for InputError {
             write!(f, ": {}", self.path)?;
         }
         // Parser messages may span lines; the contract is one line per error.
-        let msg = self.message.split_whitespace().collect::<Vec<_>>().join(" ");
+        let msg = self
+            .message
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
         write!(f, ": {msg}")
     }
 }

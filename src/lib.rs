@@ -1,3 +1,6 @@
+// Recurrences over series coefficients and matrix rows read best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 //! multicontact: dynamic multi-contact motions for planar robots, planned by optimal
 //! control and proved or disproved by open-loop replay in physics.
 

@@ -126,7 +126,11 @@ fn print_report(s: &Scenario, postures: &[Posture]) {
         "  environment: g = {} m/s², μ = {}, surfaces: {}",
         m.gravity,
         s.friction,
-        s.surfaces.iter().map(|x| x.name.as_str()).collect::<Vec<_>>().join(", ")
+        s.surfaces
+            .iter()
+            .map(|x| x.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     println!(
         "  {} phases, {} intervals; posture per phase:",
@@ -153,7 +157,10 @@ fn print_report(s: &Scenario, postures: &[Posture]) {
             k,
             names.join(", "),
             ph.intervals,
-            format!("[{}, {}] ({})", ph.duration.min, ph.duration.max, ph.duration.initial),
+            format!(
+                "[{}, {}] ({})",
+                ph.duration.min, ph.duration.max, ph.duration.initial
+            ),
             p.residual,
             clear
         );

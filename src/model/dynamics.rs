@@ -7,8 +7,7 @@
 //! E2), then one torque per joint (E3 without contacts).
 
 use super::kinematics::{
-    cross, forward_accelerations, forward_kinematics, forward_velocities, perp, point_jacobian,
-    sub,
+    cross, forward_accelerations, forward_kinematics, forward_velocities, perp, point_jacobian, sub,
 };
 use super::robot::Model;
 use super::workspace::Workspace;
@@ -21,7 +20,14 @@ fn com_offset<S: Scalar>(m: &Model, ws: &Workspace<S>, i: usize) -> [S; 2] {
 }
 
 /// Inverse dynamics `D = M(q̄) q̄̈ + h(q̄, q̄̇)` into `out` (length `dof`).
-pub fn rnea<S: Scalar>(m: &Model, ws: &mut Workspace<S>, q: &[S], qd: &[S], qdd: &[S], out: &mut [S]) {
+pub fn rnea<S: Scalar>(
+    m: &Model,
+    ws: &mut Workspace<S>,
+    q: &[S],
+    qd: &[S],
+    qdd: &[S],
+    out: &mut [S],
+) {
     forward_kinematics(m, ws, q);
     forward_velocities(m, ws, qd);
     forward_accelerations(m, ws, qdd);
@@ -147,7 +153,13 @@ pub fn potential_energy<S: Scalar>(m: &Model, ws: &Workspace<S>) -> S {
 /// Forward dynamics without contact: `q̄̈ = M⁻¹(τ̄ − h)` for generalised forces `tau`
 /// (zero on the base rows for a free-floating robot). For tests and simulation checks;
 /// the planner never needs it.
-pub fn forward_dynamics(m: &Model, ws: &mut Workspace<f64>, q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
+pub fn forward_dynamics(
+    m: &Model,
+    ws: &mut Workspace<f64>,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Vec<f64> {
     let dof = m.dof();
     let zero = vec![0.0; dof];
     let mut h = vec![0.0; dof];

@@ -33,7 +33,10 @@ pub fn forward_kinematics<S: Scalar>(m: &Model, ws: &mut Workspace<S>, q: &[S]) 
             Some(j) => {
                 let joint = &m.joints[j];
                 let parent = &ws.links[joint.parent];
-                (parent.angle + q[3 + j] + joint.offset, parent.transform(joint.origin))
+                (
+                    parent.angle + q[3 + j] + joint.offset,
+                    parent.transform(joint.origin),
+                )
             }
         };
         let (sin, cos) = angle.sin_cos();

@@ -37,7 +37,11 @@ impl Posture {
 /// frame, required height)`.
 fn clearance_points(sc: &Scenario, phase: &Phase) -> Vec<(usize, [f64; 2], f64)> {
     let m = &sc.model;
-    let stance_links: Vec<usize> = phase.stances.iter().map(|s| m.contacts[s.body].link).collect();
+    let stance_links: Vec<usize> = phase
+        .stances
+        .iter()
+        .map(|s| m.contacts[s.body].link)
+        .collect();
     let mut pts = Vec::new();
     for (b, c) in m.contacts.iter().enumerate() {
         if phase.stance_of(b).is_some() {
@@ -45,7 +49,11 @@ fn clearance_points(sc: &Scenario, phase: &Phase) -> Vec<(usize, [f64; 2], f64)>
         }
         let (s, co) = c.frame[2].sin_cos();
         for &x in &c.points {
-            pts.push((c.link, [c.frame[0] + co * x, c.frame[1] + s * x], sc.planner.clearance));
+            pts.push((
+                c.link,
+                [c.frame[0] + co * x, c.frame[1] + s * x],
+                sc.planner.clearance,
+            ));
         }
     }
     for (i, l) in m.links.iter().enumerate() {
@@ -106,7 +114,10 @@ impl Residuals<'_> {
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -135,7 +146,11 @@ pub fn solve_posture(sc: &Scenario, phase: &Phase, seed: Option<&[f64]>) -> Post
     starts.push(nominal.clone());
     let mut rng = Lcg(0x5eed_1234_abcd_0001);
     for _ in 0..60 {
-        starts.push((0..n).map(|j| lo[j] + (hi[j] - lo[j]) * rng.next()).collect());
+        starts.push(
+            (0..n)
+                .map(|j| lo[j] + (hi[j] - lo[j]) * rng.next())
+                .collect(),
+        );
     }
     let mut solver = Lm::new(m, &res, lo, hi);
     let mut best: Option<Posture> = None;
@@ -222,7 +237,12 @@ impl<'a, 'b> Lm<'a, 'b> {
         let cost = |r: &[f64], q: &[f64]| {
             let mut c: f64 = r[..last].iter().map(|x| x * x).sum();
             if let Some(nom) = nominal {
-                c += w * w * q.iter().zip(nom).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+                c += w
+                    * w
+                    * q.iter()
+                        .zip(nom)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f64>();
                 c += w * w * r[last] * r[last];
             }
             c

@@ -232,13 +232,19 @@ impl Model {
                 if let Some(parent) = &l.parent {
                     return Err(err(
                         format!("{p}.parent"),
-                        format!("the base link '{}' must have no parent, got '{parent}'", l.name),
+                        format!(
+                            "the base link '{}' must have no parent, got '{parent}'",
+                            l.name
+                        ),
                     ));
                 }
                 if l.joint.is_some() {
                     return Err(err(
                         format!("{p}.joint"),
-                        format!("the base link '{}' is free-floating and has no joint", l.name),
+                        format!(
+                            "the base link '{}' is free-floating and has no joint",
+                            l.name
+                        ),
                     ));
                 }
                 links.push(Link {
@@ -268,7 +274,10 @@ impl Model {
                 )
             })?;
             if parent == i {
-                return Err(err(format!("{p}.parent"), "a link cannot be its own parent".into()));
+                return Err(err(
+                    format!("{p}.parent"),
+                    "a link cannot be its own parent".into(),
+                ));
             }
             let j = l.joint.as_ref().ok_or_else(|| {
                 err(

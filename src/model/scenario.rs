@@ -166,7 +166,11 @@ impl PlannerSettings {
         if !(1..=3).contains(&s.case) {
             return Err(err("case", format!("must be 1, 2 or 3, got {}", s.case)));
         }
-        finite(file, &format!("{prefix}tangential_weight"), &[s.tangential_weight])?;
+        finite(
+            file,
+            &format!("{prefix}tangential_weight"),
+            &[s.tangential_weight],
+        )?;
         if s.tangential_weight <= 0.0 {
             return Err(err(
                 "tangential_weight",
@@ -372,7 +376,10 @@ impl Scenario {
         let model = model.with_gravity(env.gravity);
         let body_names = || names(model.contacts.iter().map(|c| c.name.as_str()));
         if raw.phases.is_empty() {
-            return Err(err("phases".into(), "a motion needs at least one phase".into()));
+            return Err(err(
+                "phases".into(),
+                "a motion needs at least one phase".into(),
+            ));
         }
         let mut phases: Vec<Phase> = Vec::with_capacity(raw.phases.len());
         for (k, ph) in raw.phases.iter().enumerate() {
@@ -456,7 +463,11 @@ impl Scenario {
                     }
                 }
                 let same = prev.stances.len() == stances.len()
-                    && prev.stances.iter().zip(&stances).all(|(a, b)| a.body == b.body);
+                    && prev
+                        .stances
+                        .iter()
+                        .zip(&stances)
+                        .all(|(a, b)| a.body == b.body);
                 if same {
                     return Err(err(
                         format!("{p}.stances"),

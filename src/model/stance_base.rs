@@ -9,7 +9,12 @@ use crate::scalar::Scalar;
 
 /// The base pose `[x, y, θ]` that best matches the stance targets (orientation first),
 /// given the joint angles `qj` (length `n`).
-pub fn stance_base<S: Scalar>(m: &Model, ws: &mut Workspace<S>, qj: &[S], stances: &[Stance]) -> [S; 3] {
+pub fn stance_base<S: Scalar>(
+    m: &Model,
+    ws: &mut Workspace<S>,
+    qj: &[S],
+    stances: &[Stance],
+) -> [S; 3] {
     let mut q = std::mem::take(&mut ws.qbar);
     q[0] = S::zero();
     q[1] = S::zero();

@@ -311,7 +311,11 @@ mod tests {
         check(u.ln(), |s| uf(s).ln(), t0);
         check(u.recip(), |s| 1.0 / uf(s), t0);
         check(u.sin().atan2(t - 1.0), |s| uf(s).sin().atan2(s - 1.0), t0);
-        check(u * u.cos() / (t + 3.0), |s| uf(s) * uf(s).cos() / (s + 3.0), t0);
+        check(
+            u * u.cos() / (t + 3.0),
+            |s| uf(s) * uf(s).cos() / (s + 3.0),
+            t0,
+        );
     }
 
     #[test]

@@ -1,0 +1,436 @@
+//! Every kind of bad input: exit code 2 and a one-line error naming the file and field.
+
+use crate::util::{repo, run, temp_dir};
+use std::path::{Path, PathBuf};
+
+/// A copy of the repository's scenarios with `edit` applied to one file's text.
+fn broken(test: &str, file: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let dir = temp_dir(test);
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    for f in [
+        "walk.toml",
+        "climb.toml",
+        "robots/walker.toml",
+        "robots/climber.toml",
+    ] {
+        let text = std::fs::read_to_string(repo().join("scenarios").join(f)).unwrap();
+        let text = if f == file { edit(&text) } else { text };
+        assert!(
+            f != file || text != std::fs::read_to_string(repo().join("scenarios").join(f)).unwrap(),
+            "edit changed nothing in {f}"
+        );
+        std::fs::write(dir.join(f), text).unwrap();
+    }
+    dir
+}
+
+/// Runs `check` on `scenario` in `dir`; asserts exit 2, one line, naming `file` and `needles`.
+fn expect_error(dir: &Path, scenario: &str, file: &str, needles: &[&str]) {
+    expect_errors(dir, scenario, file, needles, 1);
+}
+
+/// As [`expect_error`] for `count` errors, one line each; the first must match.
+fn expect_errors(dir: &Path, scenario: &str, file: &str, needles: &[&str], count: usize) {
+    let (code, _out, err) = run(&["check", scenario], dir);
+    assert_eq!(code, 2, "exit code, stderr: {err}");
+    assert_eq!(
+        err.trim().lines().count(),
+        count,
+        "one line per error: {err}"
+    );
+    assert!(err.lines().all(|l| l.starts_with("error: ")), "{err}");
+    let line = err.lines().next().unwrap_or("");
+    assert!(line.contains(file), "names the file {file}: {line}");
+    for n in needles {
+        assert!(line.contains(n), "mentions '{n}': {line}");
+    }
+    assert!(!line.contains("panicked"), "{line}");
+}
+
+fn replace_once(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "fixture lacks '{from}'");
+    text.replacen(from, to, 1)
+}
+
+const WALKER: &str = "robots/walker.toml";
+const WALK: &str = "walk.toml";
+
+#[test]
+fn toml_syntax_error_gives_line_and_column() {
+    let d = broken("syntax", WALKER, |t| {
+        replace_once(t, "mass = 37.30", "mass = = 37.30")
+    });
+    expect_error(&d, WALK, "walker.toml:16:8:", &["expected"]);
+}
+
+#[test]
+fn unknown_robot_field() {
+    let d = broken("unknown-robot", WALKER, |t| {
+        replace_once(t, "mass = 37.30", "mass = 37.30\nmas = 1.0")
+    });
+    expect_error(&d, WALK, "walker.toml", &["links[0].mas", "unknown field"]);
+}
+
+#[test]
+fn unknown_scenario_field() {
+    let d = broken("unknown-scenario", WALK, |t| {
+        replace_once(t, "taylor_order = 8", "taylor_order = 8\ntaylor = 3")
+    });
+    expect_error(&d, WALK, "walk.toml", &["planner.taylor", "unknown field"]);
+}
+
+#[test]
+fn wrong_type() {
+    let d = broken("type", WALKER, |t| {
+        replace_once(t, "torque = 180.0", "torque = \"strong\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[1].joint.torque", "invalid type"],
+    );
+}
+
+#[test]
+fn base_not_a_link() {
+    let d = broken("base", WALKER, |t| {
+        replace_once(t, "base = \"torso\"", "base = \"trunk\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["base", "no link 'trunk'", "torso"],
+    );
+}
+
+#[test]
+fn second_root_is_rejected() {
+    let d = broken("two-roots", WALKER, |t| {
+        replace_once(t, "parent = \"left_thigh\"\n", "")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[2].parent", "only the base"],
+    );
+}
+
+#[test]
+fn disconnected_cycle_is_rejected() {
+    // left_thigh's parent becomes left_foot: thigh → shank → foot → thigh, cut off.
+    let d = broken("cycle", WALKER, |t| {
+        replace_once(t, "parent = \"torso\"", "parent = \"left_foot\"")
+    });
+    expect_error(&d, WALK, "walker.toml", &["not connected to the base"]);
+}
+
+#[test]
+fn unknown_parent() {
+    let d = broken("parent", WALKER, |t| {
+        replace_once(t, "parent = \"left_thigh\"", "parent = \"left_thig\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[2].parent", "no link 'left_thig'", "left_thigh"],
+    );
+}
+
+#[test]
+fn duplicate_link_name() {
+    let d = broken("dup-link", WALKER, |t| {
+        replace_once(t, "name = \"right_thigh\"", "name = \"left_thigh\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[4].name", "duplicate link name"],
+    );
+}
+
+#[test]
+fn duplicate_joint_name() {
+    let d = broken("dup-joint", WALKER, |t| {
+        replace_once(t, "name = \"right_hip\"", "name = \"left_hip\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[4].joint.name", "duplicate joint name"],
+    );
+}
+
+#[test]
+fn duplicate_contact_name() {
+    let d = broken("dup-contact", WALKER, |t| {
+        replace_once(
+            t,
+            "name = \"right_foot\"\nlink",
+            "name = \"left_foot\"\nlink",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["contacts[1].name", "duplicate contact body name"],
+    );
+}
+
+#[test]
+fn non_positive_mass() {
+    let d = broken("mass", WALKER, |t| {
+        replace_once(t, "mass = 2.56", "mass = 0.0")
+    });
+    expect_error(&d, WALK, "walker.toml", &["links[2].mass", "positive"]);
+}
+
+#[test]
+fn non_positive_inertia() {
+    let d = broken("inertia", WALKER, |t| {
+        replace_once(t, "inertia = 1.94", "inertia = -1.94")
+    });
+    expect_error(&d, WALK, "walker.toml", &["links[0].inertia", "positive"]);
+}
+
+#[test]
+fn unordered_joint_bounds() {
+    let d = broken("bounds", WALKER, |t| {
+        replace_once(t, "position = [-0.50, 1.90]", "position = [1.90, -0.50]")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[1].joint.position", "ordered"],
+    );
+}
+
+#[test]
+fn non_positive_velocity_limit() {
+    let d = broken("velocity", WALKER, |t| {
+        replace_once(t, "velocity = 8.0", "velocity = 0.0")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["links[1].joint.velocity", "positive"],
+    );
+}
+
+#[test]
+fn nan_is_rejected() {
+    let d = broken("nan", WALKER, |t| {
+        replace_once(t, "com = [0.0, -0.173]", "com = [0.0, nan]")
+    });
+    expect_error(&d, WALK, "walker.toml", &["links[2].com[1]", "finite"]);
+}
+
+#[test]
+fn infinity_is_rejected() {
+    let d = broken("inf", WALK, |t| {
+        replace_once(t, "friction = 2.0", "friction = inf")
+    });
+    expect_error(&d, WALK, "walk.toml", &["environment.friction", "finite"]);
+}
+
+#[test]
+fn contact_on_missing_link() {
+    let d = broken("contact-link", WALKER, |t| {
+        replace_once(t, "link = \"right_foot\"", "link = \"right_paw\"")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["contacts[1].link", "no link 'right_paw'"],
+    );
+}
+
+#[test]
+fn contact_needs_two_points() {
+    let d = broken("one-point", WALKER, |t| {
+        replace_once(
+            t,
+            "points = [-0.05, 0.19]        # heel, toe",
+            "points = [0.1]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["contacts[0].points", "at least 2"],
+    );
+}
+
+#[test]
+fn contact_points_distinct() {
+    let d = broken("same-points", WALKER, |t| {
+        replace_once(
+            t,
+            "points = [-0.05, 0.19]        # heel, toe",
+            "points = [0.1, 0.1]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walker.toml",
+        &["contacts[0].points[1]", "distinct"],
+    );
+}
+
+#[test]
+fn stance_names_missing_body() {
+    let d = broken("stance-body", WALK, |t| {
+        replace_once(t, "left_foot = [0.0,", "left_fot = [0.0,")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &[
+            "phases[0].stances.left_fot",
+            "no contact body 'left_fot'",
+            "left_foot, right_foot",
+        ],
+    );
+}
+
+#[test]
+fn body_kept_in_stance_keeps_its_target() {
+    // Phase 1 keeps right_foot from phase 0 but moves it.
+    let d = broken("moved", WALK, |t| {
+        let i = t
+            .find("stances = { right_foot = [0.3, 0.0, 0.0] }")
+            .expect("phase 1");
+        format!(
+            "{}stances = {{ right_foot = [0.4, 0.0, 0.0] }}{}",
+            &t[..i],
+            &t[i + 43..]
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["phases[1].stances.right_foot", "cannot slide"],
+    );
+}
+
+#[test]
+fn duration_bounds_ordered() {
+    let d = broken("duration", WALK, |t| {
+        replace_once(
+            t,
+            "min = 0.2, max = 2.0, initial = 1.0",
+            "min = 2.5, max = 2.0, initial = 1.0",
+        )
+    });
+    expect_error(&d, WALK, "walk.toml", &["phases[0].duration", "ordered"]);
+}
+
+#[test]
+fn duration_initial_within_bounds() {
+    let d = broken("initial", WALK, |t| {
+        replace_once(
+            t,
+            "min = 0.2, max = 2.0, initial = 1.0",
+            "min = 0.2, max = 2.0, initial = 3.0",
+        )
+    });
+    expect_error(&d, WALK, "walk.toml", &["phases[0].duration.initial"]);
+}
+
+#[test]
+fn stance_off_every_surface() {
+    let d = broken("off-surface", WALK, |t| {
+        replace_once(
+            t,
+            "left_foot = [0.0, 0.0, 0.0]",
+            "left_foot = [0.0, 0.2, 0.0]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &[
+            "phases[0].stances.left_foot",
+            "off the nearest surface 'ground'",
+        ],
+    );
+}
+
+#[test]
+fn stance_angle_must_match_surface() {
+    let d = broken("angle", WALK, |t| {
+        replace_once(
+            t,
+            "left_foot = [0.0, 0.0, 0.0]",
+            "left_foot = [0.5, 0.0, 3.141592653589793]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["phases[0].stances.left_foot", "does not match surface"],
+    );
+}
+
+#[test]
+fn unreachable_stances_are_reported() {
+    // Feet 3 m apart: no posture of a 0.86 m leg reaches both.
+    let d = broken("unreachable", WALK, |t| {
+        let t = replace_once(
+            t,
+            "right_foot = [0.3, 0.0, 0.0] }",
+            "right_foot = [2.5, 0.0, 0.0] }",
+        );
+        t.replace(
+            "right_foot = [0.3, 0.0, 0.0]",
+            "right_foot = [2.5, 0.0, 0.0]",
+        )
+    });
+    // Phases 0 and 2 hold both feet; phase 1 holds the right foot alone and is fine.
+    expect_errors(
+        &d,
+        WALK,
+        "walk.toml",
+        &["phases[0].stances", "no posture"],
+        2,
+    );
+}
+
+#[test]
+fn bad_planner_setting() {
+    let d = broken("case", WALK, |t| replace_once(t, "case = 3", "case = 5"));
+    expect_error(&d, WALK, "walk.toml", &["planner.case", "1, 2 or 3"]);
+}
+
+#[test]
+fn missing_robot_file() {
+    let d = broken("robot-path", WALK, |t| {
+        replace_once(t, "robots/walker.toml", "robots/walkr.toml")
+    });
+    expect_error(&d, WALK, "walk.toml", &["robot", "not found"]);
+}
+
+#[test]
+fn missing_scenario_file_and_usage_errors() {
+    let d = temp_dir("usage");
+    expect_error(&d, "nothere.toml", "nothere.toml", &["cannot read"]);
+    let (code, _, _) = run(&["check"], &d);
+    assert_eq!(code, 2, "missing argument is a usage error");
+    let (code, _, _) = run(&["frobnicate"], &d);
+    assert_eq!(code, 2, "unknown command is a usage error");
+}

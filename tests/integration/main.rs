@@ -1,0 +1,8 @@
+#![allow(clippy::needless_range_loop)]
+//! Integration tests: one binary, so a release build links it once.
+
+mod bad_input;
+mod check_cli;
+mod derivatives;
+mod physics;
+mod util;
