@@ -201,7 +201,7 @@ fn taylor_kinematics_and_dynamics_match_dense_fits() {
             let fit = fit_coeffs(f, t0, 7);
             for (k, want) in fit.iter().enumerate() {
                 let got = series.c[k];
-                let tol = 1e-7 * (1.0 + want.abs()) * 4f64.powi(k as i32);
+                let tol = 1e-9 * (1.0 + want.abs()) * 3f64.powi(k as i32);
                 assert!(
                     (got - want).abs() < tol,
                     "{label} coeff {k}: {got} vs {want}"

@@ -31,11 +31,12 @@ impl Rng {
 /// Taylor coefficients of `f` at `t0` by a least-squares polynomial fit of high degree
 /// on a small symmetric radius: an independent reference for Taylor-mode AD.
 pub fn fit_coeffs(f: impl Fn(f64) -> f64, t0: f64, n: usize) -> Vec<f64> {
-    let deg = n + 8;
-    let r = 0.08;
-    let m = 240;
+    // Chebyshev nodes keep the high-degree fit well conditioned.
+    let deg = n + 14;
+    let r = 0.15;
+    let m = 400;
     let hs: Vec<f64> = (0..m)
-        .map(|i| r * (2.0 * i as f64 / (m - 1) as f64 - 1.0))
+        .map(|i| r * (std::f64::consts::PI * (i as f64 + 0.5) / m as f64).cos())
         .collect();
     let a = nalgebra::DMatrix::from_fn(m, deg + 1, |i, j| (hs[i] / r).powi(j as i32));
     let b = nalgebra::DVector::from_fn(m, |i, _| f(t0 + hs[i]));
