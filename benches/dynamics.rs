@@ -42,13 +42,24 @@ fn state(dof: usize, k: f64) -> Vec<f64> {
 
 fn bench_rnea<S: Scalar>(m: &Model, lift: impl Fn(usize, f64) -> S) -> Duration {
     let dof = m.dof();
-    let q: Vec<S> = state(dof, 0.7).into_iter().enumerate().map(|(i, v)| lift(i, v)).collect();
+    let q: Vec<S> = state(dof, 0.7)
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| lift(i, v))
+        .collect();
     let v: Vec<S> = state(dof, 1.3).into_iter().map(S::cst).collect();
     let a: Vec<S> = state(dof, 2.1).into_iter().map(S::cst).collect();
     let mut ws = Workspace::<S>::new(m);
     let mut out = vec![S::zero(); dof];
     time_it(|| {
-        rnea(m, &mut ws, black_box(&q), black_box(&v), black_box(&a), &mut out);
+        rnea(
+            m,
+            &mut ws,
+            black_box(&q),
+            black_box(&v),
+            black_box(&a),
+            &mut out,
+        );
         black_box(&out);
     })
 }
@@ -58,10 +69,17 @@ fn main() {
     println!("{:<10} {:<40} {:>12}", "robot", "benchmark", "time");
     for name in ["walker", "climber"] {
         let m = Model::load(&root.join(format!("{name}.toml"))).expect("robot");
-        let report = |what: &str, d: Duration| println!("{name:<10} {what:<40} {:>9.0} ns", d.as_nanos());
+        let report =
+            |what: &str, d: Duration| println!("{name:<10} {what:<40} {:>9.0} ns", d.as_nanos());
         report("rnea f64", bench_rnea::<f64>(&m, |_, v| v));
-        report("rnea Dual<40>", bench_rnea::<Dual<40>>(&m, |i, v| Dual::var(v, i % 40)));
-        report("rnea Taylor<f64, 9> (order 8)", bench_rnea::<Taylor<f64, 9>>(&m, |_, v| Taylor::variable(v)));
+        report(
+            "rnea Dual<40>",
+            bench_rnea::<Dual<40>>(&m, |i, v| Dual::var(v, i % 40)),
+        );
+        report(
+            "rnea Taylor<f64, 9> (order 8)",
+            bench_rnea::<Taylor<f64, 9>>(&m, |_, v| Taylor::variable(v)),
+        );
         let dof = m.dof();
         let q = state(dof, 0.7);
         let mut ws = Workspace::<f64>::new(&m);

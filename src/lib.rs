@@ -7,4 +7,6 @@
 pub mod cli;
 pub mod error;
 pub mod model;
+pub mod problem;
 pub mod scalar;
+pub mod trajectory;

@@ -60,6 +60,8 @@ pub struct PlannerFile {
     pub cost: Option<CostMode>,
     pub clearance: Option<f64>,
     pub max_iterations: Option<usize>,
+    pub degree: Option<usize>,
+    pub force_degree: Option<usize>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -106,7 +108,7 @@ pub enum CostMode {
 // ---------------------------------------------------------------- resolved settings
 
 /// Taylor orders the interval transcription is compiled for.
-pub const TAYLOR_ORDERS: std::ops::RangeInclusive<usize> = 1..=12;
+pub const TAYLOR_ORDERS: std::ops::RangeInclusive<usize> = 2..=10;
 
 /// The planner settings with every default resolved.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -125,6 +127,10 @@ pub struct PlannerSettings {
     /// m, swing bodies above surfaces.
     pub clearance: f64,
     pub max_iterations: usize,
+    /// Degree of the joint (and base) B-splines: 3 or more so q̈ is continuous.
+    pub degree: usize,
+    /// Degree of the force B-splines when forces = "variables" (3: the paper's 4th order).
+    pub force_degree: usize,
 }
 
 impl Default for PlannerSettings {
@@ -141,6 +147,8 @@ impl Default for PlannerSettings {
             cost: CostMode::Torque,
             clearance: 0.01,
             max_iterations: 1000,
+            degree: 4,
+            force_degree: 3,
         }
     }
 }
@@ -161,6 +169,8 @@ impl PlannerSettings {
             cost: p.cost.unwrap_or(d.cost),
             clearance: p.clearance.unwrap_or(d.clearance),
             max_iterations: p.max_iterations.unwrap_or(d.max_iterations),
+            degree: p.degree.unwrap_or(d.degree),
+            force_degree: p.force_degree.unwrap_or(d.force_degree),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
         if !(1..=3).contains(&s.case) {
@@ -205,6 +215,18 @@ impl PlannerSettings {
             return Err(err(
                 "clearance",
                 format!("must be >= 0 (m), got {}", s.clearance),
+            ));
+        }
+        if !(3..=7).contains(&s.degree) {
+            return Err(err(
+                "degree",
+                format!("must be in 3..=7 (q̈ continuous), got {}", s.degree),
+            ));
+        }
+        if !(1..=7).contains(&s.force_degree) {
+            return Err(err(
+                "force_degree",
+                format!("must be in 1..=7, got {}", s.force_degree),
             ));
         }
         if s.max_iterations == 0 {
@@ -524,6 +546,8 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         cost: o.cost.or(base.cost),
         clearance: o.clearance.or(base.clearance),
         max_iterations: o.max_iterations.or(base.max_iterations),
+        degree: o.degree.or(base.degree),
+        force_degree: o.force_degree.or(base.force_degree),
     }
 }
 

@@ -52,6 +52,14 @@ impl<S: Scalar, const N: usize> Taylor<S, N> {
         }
         Taylor { c }
     }
+    /// Every coefficient multiplied by `s` (cheaper than a series product).
+    #[inline]
+    pub fn scale(mut self, s: S) -> Self {
+        for x in &mut self.c {
+            *x *= s;
+        }
+        self
+    }
     /// The polynomial evaluated at `t − t₀ = dt` (Horner).
     pub fn eval(&self, dt: f64) -> S {
         let mut r = S::zero();

@@ -5,4 +5,5 @@ mod bad_input;
 mod check_cli;
 mod derivatives;
 mod physics;
+mod problem;
 mod util;

@@ -1,0 +1,369 @@
+//! Constraint families, each its own type that names its functions and fills their
+//! values (as ifopt's ConstraintSet). Continuous families give functions of time on a
+//! phase (as Taylor series at an expansion point); the transcription turns them into
+//! rows. Linear and boundary families fill rows directly.
+
+use super::motion::{At, Motion};
+use crate::model::kinematics::contact_frame;
+use crate::model::scenario::{BaseMode, ForceMode, Scenario};
+use crate::model::surface::Surface;
+use crate::scalar::{Scalar, Taylor};
+use crate::trajectory::params::ParamMap;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Family {
+    JointPosition,
+    JointVelocity,
+    Torque,
+    Friction,
+    Closure,
+    Balance,
+    Clearance,
+    Boundary,
+}
+
+impl Family {
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::JointPosition => "joint_position",
+            Family::JointVelocity => "joint_velocity",
+            Family::Torque => "torque",
+            Family::Friction => "friction",
+            Family::Closure => "closure",
+            Family::Balance => "balance",
+            Family::Clearance => "clearance",
+            Family::Boundary => "boundary",
+        }
+    }
+}
+
+/// A continuous family: a fixed list of functions per phase.
+pub trait Continuous {
+    const FAMILY: Family;
+    const EQUALITY: bool;
+    /// One label per function on `phase`, in the order `functions` fills them.
+    fn labels(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<String>;
+    /// A typical magnitude of the functions (their unit), for scaling.
+    fn scale(&self, sc: &Scenario) -> f64;
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        at: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    );
+}
+
+/// `±τ_j − τ_max ≤ 0` (N m).
+pub struct TorqueLimits;
+
+impl Continuous for TorqueLimits {
+    const FAMILY: Family = Family::Torque;
+    const EQUALITY: bool = false;
+    fn labels(&self, sc: &Scenario, _: &ParamMap, _: usize) -> Vec<String> {
+        sc.model
+            .joints
+            .iter()
+            .flat_map(|j| [format!("{} upper", j.name), format!("{} lower", j.name)])
+            .collect()
+    }
+    fn scale(&self, sc: &Scenario) -> f64 {
+        sc.model.joints.iter().map(|j| j.torque).fold(0.0, f64::max)
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        _: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        for (j, joint) in sc.model.joints.iter().enumerate() {
+            out.push(m.tau[j] - joint.torque);
+            out.push(-m.tau[j] - joint.torque);
+        }
+    }
+}
+
+/// Unilateral contact and Coulomb friction at every stance point:
+/// `−f_n ≤ 0`, `±f_t − μ f_n ≤ 0` (N).
+pub struct FrictionCone;
+
+impl Continuous for FrictionCone {
+    const FAMILY: Family = Family::Friction;
+    const EQUALITY: bool = false;
+    fn labels(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<String> {
+        map.phases[phase]
+            .points
+            .iter()
+            .flat_map(|&(b, k)| {
+                let n = &sc.model.contacts[b].name;
+                [
+                    format!("{n}[{k}] unilateral"),
+                    format!("{n}[{k}] cone +"),
+                    format!("{n}[{k}] cone -"),
+                ]
+            })
+            .collect()
+    }
+    fn scale(&self, sc: &Scenario) -> f64 {
+        sc.model.total_mass() * sc.model.gravity.max(1.0)
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        _: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        let mu = sc.friction;
+        for p in &m.points {
+            out.push(-p.normal);
+            out.push(p.tangential - p.normal * mu);
+            out.push(-p.tangential - p.normal * mu);
+        }
+    }
+}
+
+/// Closed-chain residuals `X^W_i − X^e_i = 0` (m, rad). With the computed base their
+/// sum over the stance bodies vanishes identically, so the last body is left out (its
+/// rows would be dependent); with the base as variables every body is constrained.
+pub struct Closure;
+
+impl Closure {
+    fn bodies(sc: &Scenario, phase: usize) -> usize {
+        let n = sc.phases[phase].stances.len();
+        match sc.planner.base {
+            BaseMode::Computed => n - 1,
+            BaseMode::Variables => n,
+        }
+    }
+}
+
+impl Continuous for Closure {
+    const FAMILY: Family = Family::Closure;
+    const EQUALITY: bool = true;
+    fn labels(&self, sc: &Scenario, _: &ParamMap, phase: usize) -> Vec<String> {
+        sc.phases[phase].stances[..Self::bodies(sc, phase)]
+            .iter()
+            .flat_map(|s| {
+                let n = &sc.model.contacts[s.body].name;
+                [format!("{n} x"), format!("{n} y"), format!("{n} θ")]
+            })
+            .collect()
+    }
+    fn scale(&self, _: &Scenario) -> f64 {
+        1.0
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        at: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        out.extend_from_slice(&m.closure[..3 * Self::bodies(sc, at.phase)]);
+    }
+}
+
+/// (E2) as an equality when forces are variables: `D_b − Σ G_c f_c = 0` (N, N m).
+pub struct Balance;
+
+impl Continuous for Balance {
+    const FAMILY: Family = Family::Balance;
+    const EQUALITY: bool = true;
+    fn labels(&self, sc: &Scenario, _: &ParamMap, _: usize) -> Vec<String> {
+        if sc.planner.forces == ForceMode::Variables {
+            vec!["force x".into(), "force y".into(), "moment".into()]
+        } else {
+            Vec::new()
+        }
+    }
+    fn scale(&self, sc: &Scenario) -> f64 {
+        sc.model.total_mass() * sc.model.gravity.max(1.0)
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        _: &Scenario,
+        _: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        out.extend_from_slice(&m.balance);
+    }
+}
+
+/// One point that must stay above one surface on one phase.
+#[derive(Debug, Clone)]
+pub struct ClearancePoint {
+    pub link: usize,
+    /// In the link frame.
+    pub point: [f64; 2],
+    /// Required height above the surface (m).
+    pub need: f64,
+    pub surface: usize,
+    /// Intervals of the phase where the pair is exempt: the body touches down on or lifts
+    /// off this very surface there.
+    pub exempt: Vec<usize>,
+    pub label: String,
+}
+
+/// Points behind a surface deeper than this (m) are taken to be on another side of the
+/// solid it bounds; points past its ends by more than `SURFACE_END_MARGIN` likewise.
+pub const SURFACE_DEPTH: f64 = 0.5;
+pub const SURFACE_END_MARGIN: f64 = 0.1;
+
+/// Bodies not in stance, and every link shape not carrying a stance body, above every
+/// surface: `need − height ≤ 0` (m) while the point is over the surface.
+pub struct Clearance {
+    pub per_phase: Vec<Vec<ClearancePoint>>,
+}
+
+impl Clearance {
+    pub fn new(sc: &Scenario) -> Clearance {
+        let m = &sc.model;
+        let n = sc.phases.len();
+        let mut per_phase = Vec::with_capacity(n);
+        for (k, ph) in sc.phases.iter().enumerate() {
+            let stance_links: Vec<usize> =
+                ph.stances.iter().map(|s| m.contacts[s.body].link).collect();
+            // (link, surface, interval) pairs exempt on this phase: lift-off and touch-down.
+            let mut exempt: Vec<(usize, usize, usize)> = Vec::new();
+            for (b, c) in m.contacts.iter().enumerate() {
+                if ph.stance_of(b).is_some() {
+                    continue;
+                }
+                if k > 0 {
+                    if let Some(s) = sc.phases[k - 1].stance_of(b) {
+                        exempt.push((c.link, s.surface, 0));
+                    }
+                }
+                if k + 1 < n {
+                    if let Some(s) = sc.phases[k + 1].stance_of(b) {
+                        exempt.push((c.link, s.surface, ph.intervals - 1));
+                    }
+                }
+            }
+            let exempt_for = |link: usize, surface: usize| -> Vec<usize> {
+                exempt
+                    .iter()
+                    .filter(|e| e.0 == link && e.1 == surface)
+                    .map(|e| e.2)
+                    .collect()
+            };
+            let mut pts = Vec::new();
+            for (b, c) in m.contacts.iter().enumerate() {
+                if ph.stance_of(b).is_some() {
+                    continue;
+                }
+                let (s, co) = c.frame[2].sin_cos();
+                for (pi, &x) in c.points.iter().enumerate() {
+                    for (si, surf) in sc.surfaces.iter().enumerate() {
+                        pts.push(ClearancePoint {
+                            link: c.link,
+                            point: [c.frame[0] + co * x, c.frame[1] + s * x],
+                            need: sc.planner.clearance,
+                            surface: si,
+                            exempt: exempt_for(c.link, si),
+                            label: format!("{}[{pi}] over {}", c.name, surf.name),
+                        });
+                    }
+                }
+            }
+            for (i, l) in m.links.iter().enumerate() {
+                if stance_links.contains(&i) {
+                    continue;
+                }
+                if let Some(shape) = &l.shape {
+                    let (support, radius) = shape.support_points();
+                    for (pi, p) in support.into_iter().enumerate() {
+                        for (si, surf) in sc.surfaces.iter().enumerate() {
+                            pts.push(ClearancePoint {
+                                link: i,
+                                point: p,
+                                need: radius,
+                                surface: si,
+                                exempt: exempt_for(i, si),
+                                label: format!("{} shape point {pi} over {}", l.name, surf.name),
+                            });
+                        }
+                    }
+                }
+            }
+            per_phase.push(pts);
+        }
+        Clearance { per_phase }
+    }
+
+    /// Whether `surface` concerns a world point (by its value).
+    pub fn concerns(surface: &Surface, p: [f64; 2]) -> bool {
+        Self::concerns_range(surface, p, 0.0)
+    }
+
+    /// Whether `surface` may concern a point within `spread` (m) of `p`.
+    fn concerns_range(surface: &Surface, p: [f64; 2], spread: f64) -> bool {
+        let s = surface.along(p);
+        s >= -SURFACE_END_MARGIN - spread
+            && s <= surface.length() + SURFACE_END_MARGIN + spread
+            && surface.height(p) > -SURFACE_DEPTH - spread
+    }
+}
+
+impl Continuous for Clearance {
+    const FAMILY: Family = Family::Clearance;
+    const EQUALITY: bool = false;
+    fn labels(&self, _: &Scenario, _: &ParamMap, phase: usize) -> Vec<String> {
+        self.per_phase[phase]
+            .iter()
+            .map(|c| c.label.clone())
+            .collect()
+    }
+    fn scale(&self, _: &Scenario) -> f64 {
+        0.1
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        at: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        for c in &self.per_phase[at.phase] {
+            let surf = &sc.surfaces[c.surface];
+            let w = m.ws.links[c.link].transform(c.point);
+            let value = [w[0].re(), w[1].re()];
+            // How far the point may travel over the span the series must describe: the
+            // activity decision has to hold on all of it, not just at its centre.
+            let mut spread = 0.0;
+            let mut hk = at.half;
+            for k in 1..N {
+                spread += (w[0].c[k].re().abs() + w[1].c[k].re().abs()) * hk;
+                hk *= at.half;
+            }
+            if c.exempt.contains(&at.interval) || !Clearance::concerns_range(surf, value, spread) {
+                // Not concerned here: a constant, comfortably satisfied row.
+                out.push(Taylor::cst(-1.0));
+                continue;
+            }
+            let n = surf.normal();
+            let h = w[0] * n[0] + w[1] * n[1] - (surf.from[0] * n[0] + surf.from[1] * n[1]);
+            out.push(-h + c.need);
+        }
+    }
+}
+
+/// The frame of `body` as series (pose, velocity, acceleration at the expansion point).
+pub fn frame_derivatives<S: Scalar, const N: usize>(
+    sc: &Scenario,
+    m: &Motion<S, N>,
+    body: usize,
+) -> [[S; 3]; 3] {
+    let f = contact_frame(&sc.model, &m.ws, body);
+    let inv_t = m.duration.recip();
+    let mut out = [[S::zero(); 3]; 3];
+    for a in 0..3 {
+        out[0][a] = f[a].c[0];
+        out[1][a] = f[a].c[1] * inv_t;
+        out[2][a] = f[a].c[2] * inv_t * inv_t * 2.0;
+    }
+    out
+}

@@ -1,0 +1,806 @@
+//! The motion problem (METHOD.md §3-§7): for a parameter vector P, the cost and every
+//! constraint with exact sparse first derivatives, and a dense verifier.
+//!
+//! Rows come in blocks, each depending on a few entries of P (its `locals`): one block
+//! per interval (the continuous families), one per phase boundary (the discrete
+//! conditions), one per phase (the linear velocity bounds). Cost residuals come in one
+//! block per interval. Exact derivatives are forward-mode duals over a block's locals
+//! only, in chunks of [`DIRS`] directions; the blocks are also what a partitioned
+//! quasi-Newton update of the Lagrangian needs.
+
+pub mod families;
+pub mod motion;
+pub mod transcription;
+pub mod verify;
+
+use crate::error::{Error, Result};
+use crate::model::scenario::{BaseMode, CostMode, Scenario, Transcription};
+use crate::scalar::{Dual, Scalar, Taylor};
+use crate::trajectory::params::ParamMap;
+use families::{
+    frame_derivatives, Balance, Clearance, Closure, Continuous, Family, FrictionCone, TorqueLimits,
+};
+use motion::{locals, At, Motion};
+use std::ops::Range;
+use transcription::{bernstein_matrix, equality_rows, inequality_rows, GAUSS_LEGENDRE};
+
+/// `|x|` in the remainder estimate is smoothed over this fraction of the row's scale.
+const REMAINDER_SMOOTHING: f64 = 1e-4;
+
+/// Dual directions per pass.
+pub const DIRS: usize = 16;
+type D = Dual<DIRS>;
+
+#[derive(Debug, Clone)]
+pub struct RowInfo {
+    pub family: Family,
+    pub equality: bool,
+    pub phase: usize,
+    pub interval: Option<usize>,
+    pub label: String,
+    /// A typical magnitude in the row's unit, for scaling.
+    pub scale: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BlockKind {
+    /// The continuous families on one interval.
+    Interval { phase: usize, interval: usize },
+    /// Discrete conditions at boundary `k`: 0 the start, `n` the end, else between
+    /// phases `k − 1` and `k`.
+    Boundary { k: usize },
+    /// Linear joint velocity bounds of one phase.
+    Velocity { phase: usize },
+    /// Cost residuals of one interval.
+    Cost { phase: usize, interval: usize },
+}
+
+#[derive(Debug, Clone)]
+pub struct Block {
+    pub kind: BlockKind,
+    pub locals: Vec<usize>,
+    /// Rows (or cost residuals) of this block.
+    pub rows: Range<usize>,
+}
+
+/// Values and derivatives at one P.
+#[derive(Debug, Clone, Default)]
+pub struct Evaluation {
+    /// Constraint values: `≤ 0` for inequalities, `= 0` for equalities.
+    pub values: Vec<f64>,
+    /// Constraint Jacobian as (row, column, value) triplets (empty without derivatives).
+    pub jacobian: Vec<(usize, usize, f64)>,
+    /// Cost residuals `r`: the cost is `Σ r²`.
+    pub residuals: Vec<f64>,
+    pub residual_jacobian: Vec<(usize, usize, f64)>,
+    pub cost: f64,
+}
+
+impl Evaluation {
+    /// The cost gradient `2 Jᵣᵀ r`.
+    pub fn cost_gradient(&self, n: usize) -> Vec<f64> {
+        let mut g = vec![0.0; n];
+        for &(r, c, v) in &self.residual_jacobian {
+            g[c] += 2.0 * v * self.residuals[r];
+        }
+        g
+    }
+}
+
+pub struct Problem {
+    pub sc: Scenario,
+    pub map: ParamMap,
+    pub rows: Vec<RowInfo>,
+    pub blocks: Vec<Block>,
+    pub cost_blocks: Vec<Block>,
+    pub n_residuals: usize,
+    pub clearance: Clearance,
+    bern: Vec<f64>,
+}
+
+/// Runs `$body` with `const $n: usize = taylor_order + 5`: series long enough that the
+/// accelerations, two derivatives down, are still exact to order K + 2 (the remainder
+/// estimate reads orders K + 1 and K + 2).
+macro_rules! with_series_len {
+    ($order:expr, $n:ident, $body:block) => {
+        match $order {
+            2 => {
+                const $n: usize = 7;
+                $body
+            }
+            3 => {
+                const $n: usize = 8;
+                $body
+            }
+            4 => {
+                const $n: usize = 9;
+                $body
+            }
+            5 => {
+                const $n: usize = 10;
+                $body
+            }
+            6 => {
+                const $n: usize = 11;
+                $body
+            }
+            7 => {
+                const $n: usize = 12;
+                $body
+            }
+            8 => {
+                const $n: usize = 13;
+                $body
+            }
+            9 => {
+                const $n: usize = 14;
+                $body
+            }
+            10 => {
+                const $n: usize = 15;
+                $body
+            }
+            o => unreachable!("taylor_order {o} is validated to 2..=10"),
+        }
+    };
+}
+
+/// The continuous families in row order.
+struct Families<'a> {
+    torque: TorqueLimits,
+    friction: FrictionCone,
+    clearance: &'a Clearance,
+    closure: Closure,
+    balance: Balance,
+}
+
+impl Families<'_> {
+    /// `(family, equality, labels, scale)` per family on `phase`.
+    fn describe(
+        &self,
+        sc: &Scenario,
+        map: &ParamMap,
+        phase: usize,
+    ) -> Vec<(Family, bool, Vec<String>, f64)> {
+        fn one<F: Continuous>(
+            f: &F,
+            sc: &Scenario,
+            map: &ParamMap,
+            phase: usize,
+        ) -> (Family, bool, Vec<String>, f64) {
+            (
+                F::FAMILY,
+                F::EQUALITY,
+                f.labels(sc, map, phase),
+                f.scale(sc),
+            )
+        }
+        vec![
+            one(&self.torque, sc, map, phase),
+            one(&self.friction, sc, map, phase),
+            one(self.clearance, sc, map, phase),
+            one(&self.closure, sc, map, phase),
+            one(&self.balance, sc, map, phase),
+        ]
+    }
+
+    /// Every function, tagged equality or not, in row order.
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        at: At,
+        m: &Motion<S, N>,
+        ineq: &mut Vec<Taylor<S, N>>,
+        eq: &mut Vec<Taylor<S, N>>,
+    ) {
+        ineq.clear();
+        eq.clear();
+        self.torque.functions(sc, at, m, ineq);
+        self.friction.functions(sc, at, m, ineq);
+        self.clearance.functions(sc, at, m, ineq);
+        self.closure.functions(sc, at, m, eq);
+        self.balance.functions(sc, at, m, eq);
+    }
+}
+
+impl Problem {
+    pub fn new(sc: Scenario) -> Result<Problem> {
+        let map = ParamMap::new(&sc);
+        let clearance = Clearance::new(&sc);
+        let st = sc.planner.clone();
+        let mut rows: Vec<RowInfo> = Vec::new();
+        let mut blocks: Vec<Block> = Vec::new();
+        let fams = Families {
+            torque: TorqueLimits,
+            friction: FrictionCone,
+            clearance: &clearance,
+            closure: Closure,
+            balance: Balance,
+        };
+        let per_fn = |equality: bool| match (st.transcription, equality) {
+            (Transcription::Taylor, false) => st.taylor_order + 1,
+            (Transcription::Taylor, true) => st.equality_order + 1,
+            (Transcription::Grid, _) => st.grid_points,
+        };
+        for (k, ph) in sc.phases.iter().enumerate() {
+            let desc = fams.describe(&sc, &map, k);
+            for i in 0..ph.intervals {
+                let start = rows.len();
+                // Inequalities first, then equalities: the order `functions` fills them.
+                for pass_eq in [false, true] {
+                    for (fam, eq, labels, scale) in &desc {
+                        if *eq != pass_eq {
+                            continue;
+                        }
+                        for l in labels {
+                            for r in 0..per_fn(*eq) {
+                                rows.push(RowInfo {
+                                    family: *fam,
+                                    equality: *eq,
+                                    phase: k,
+                                    interval: Some(i),
+                                    label: format!("{l} #{r}"),
+                                    scale: *scale,
+                                });
+                            }
+                        }
+                    }
+                }
+                let (s0, s1) = map.phases[k].spline.interval_bounds(i);
+                let loc = locals(
+                    &sc,
+                    &map,
+                    At {
+                        phase: k,
+                        interval: i,
+                        s0: 0.5 * (s0 + s1),
+                        half: 0.0,
+                    },
+                );
+                blocks.push(Block {
+                    kind: BlockKind::Interval {
+                        phase: k,
+                        interval: i,
+                    },
+                    locals: loc,
+                    rows: start..rows.len(),
+                });
+            }
+        }
+        // Linear velocity bounds per phase.
+        for (k, _) in sc.phases.iter().enumerate() {
+            let start = rows.len();
+            let spline = &map.phases[k].spline;
+            for joint in &sc.model.joints {
+                for (i, _) in spline.derivative_weights() {
+                    for side in ["upper", "lower"] {
+                        rows.push(RowInfo {
+                            family: Family::JointVelocity,
+                            equality: false,
+                            phase: k,
+                            interval: Some(
+                                spline.interval_of((i as f64 / spline.n_control() as f64).min(1.0)),
+                            ),
+                            label: format!("{} {side} derivative control {i}", joint.name),
+                            scale: joint.velocity,
+                        });
+                    }
+                }
+            }
+            let mut loc: Vec<usize> = (map.phases[k].joints
+                ..map.phases[k].joints + sc.model.n_joints() * spline.n_control())
+                .collect();
+            loc.push(map.phases[k].duration);
+            blocks.push(Block {
+                kind: BlockKind::Velocity { phase: k },
+                locals: loc,
+                rows: start..rows.len(),
+            });
+        }
+        // Discrete conditions at every boundary.
+        let n_phases = sc.phases.len();
+        for k in 0..=n_phases {
+            let start = rows.len();
+            for (label, scale) in boundary_labels(&sc, k) {
+                rows.push(RowInfo {
+                    family: Family::Boundary,
+                    equality: true,
+                    phase: k.min(n_phases - 1),
+                    interval: None,
+                    label,
+                    scale,
+                });
+            }
+            let mut loc = Vec::new();
+            for at in boundary_points(&sc, &map, k) {
+                loc.extend(locals(&sc, &map, at));
+            }
+            blocks.push(Block {
+                kind: BlockKind::Boundary { k },
+                locals: loc,
+                rows: start..rows.len(),
+            });
+        }
+        // Cost residuals.
+        let mut cost_blocks = Vec::new();
+        let mut n_res = 0;
+        if st.cost == CostMode::Torque {
+            for (k, ph) in sc.phases.iter().enumerate() {
+                for i in 0..ph.intervals {
+                    let n = GAUSS_LEGENDRE.len() * sc.model.n_joints();
+                    let (s0, s1) = map.phases[k].spline.interval_bounds(i);
+                    let loc = locals(
+                        &sc,
+                        &map,
+                        At {
+                            phase: k,
+                            interval: i,
+                            s0: 0.5 * (s0 + s1),
+                            half: 0.0,
+                        },
+                    );
+                    cost_blocks.push(Block {
+                        kind: BlockKind::Cost {
+                            phase: k,
+                            interval: i,
+                        },
+                        locals: loc,
+                        rows: n_res..n_res + n,
+                    });
+                    n_res += n;
+                }
+            }
+        }
+        if map.is_empty() {
+            return Err(Error::Internal("the problem has no parameters".into()));
+        }
+        Ok(Problem {
+            bern: bernstein_matrix(st.taylor_order),
+            sc,
+            map,
+            rows,
+            blocks,
+            cost_blocks,
+            n_residuals: n_res,
+            clearance,
+        })
+    }
+
+    pub fn n_params(&self) -> usize {
+        self.map.len()
+    }
+
+    /// The continuous families' function values at one instant, inequalities then
+    /// equalities, in row order (the values the grid transcription samples).
+    pub fn functions_at(&self, p: &[f64], at: At) -> (Vec<f64>, Vec<f64>) {
+        let fams = Families {
+            torque: TorqueLimits,
+            friction: FrictionCone,
+            clearance: &self.clearance,
+            closure: Closure,
+            balance: Balance,
+        };
+        let mut mo = Motion::<f64, 3>::new(&self.sc);
+        mo.eval(&self.sc, &self.map, at, &|i| p[i]);
+        let (mut ineq, mut eq) = (Vec::new(), Vec::new());
+        fams.functions(&self.sc, at, &mo, &mut ineq, &mut eq);
+        (
+            ineq.iter().map(|x| x.c[0]).collect(),
+            eq.iter().map(|x| x.c[0]).collect(),
+        )
+    }
+
+    /// Evaluates every row and the cost at `p`, with exact sparse derivatives when
+    /// `derivatives` is set. Blocks are shared between the two cores.
+    pub fn evaluate(&self, p: &[f64], derivatives: bool) -> Evaluation {
+        assert_eq!(p.len(), self.n_params());
+        let all: Vec<(bool, usize)> = (0..self.blocks.len())
+            .map(|b| (false, b))
+            .chain((0..self.cost_blocks.len()).map(|b| (true, b)))
+            .collect();
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, 2);
+        let parts: Vec<Vec<(bool, usize)>> = (0..threads)
+            .map(|t| all.iter().copied().skip(t).step_by(threads).collect())
+            .collect();
+        let results: Vec<Partial> = std::thread::scope(|scope| {
+            let handles: Vec<_> = parts
+                .iter()
+                .map(|part| scope.spawn(move || self.evaluate_blocks(p, part, derivatives)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("evaluation thread"))
+                .collect()
+        });
+        let mut ev = Evaluation {
+            values: vec![0.0; self.rows.len()],
+            residuals: vec![0.0; self.n_residuals],
+            ..Default::default()
+        };
+        for r in results {
+            for (i, v) in r.values {
+                ev.values[i] = v;
+            }
+            for (i, v) in r.residuals {
+                ev.residuals[i] = v;
+            }
+            ev.jacobian.extend(r.jacobian);
+            ev.residual_jacobian.extend(r.residual_jacobian);
+        }
+        ev.cost = ev.residuals.iter().map(|r| r * r).sum();
+        ev
+    }
+
+    fn evaluate_blocks(&self, p: &[f64], blocks: &[(bool, usize)], derivatives: bool) -> Partial {
+        with_series_len!(self.sc.planner.taylor_order, NS, {
+            let mut cx = Context::<NS>::new(self);
+            let mut out = Partial::default();
+            let mut slot = vec![u16::MAX; p.len()];
+            let mut vals_f: Vec<f64> = Vec::new();
+            let mut vals_d: Vec<D> = Vec::new();
+            for &(is_cost, b) in blocks {
+                let block = if is_cost {
+                    &self.cost_blocks[b]
+                } else {
+                    &self.blocks[b]
+                };
+                let target_vals = if is_cost {
+                    &mut out.residuals
+                } else {
+                    &mut out.values
+                };
+                if !derivatives {
+                    vals_f.clear();
+                    self.block_rows::<f64, NS>(block, &|i| p[i], &mut cx.f, &mut vals_f);
+                    debug_assert_eq!(vals_f.len(), block.rows.len(), "{:?}", block.kind);
+                    target_vals.extend(block.rows.clone().zip(vals_f.iter().copied()));
+                    continue;
+                }
+                let target_jac = if is_cost {
+                    &mut out.residual_jacobian
+                } else {
+                    &mut out.jacobian
+                };
+                if block.locals.is_empty() {
+                    vals_f.clear();
+                    self.block_rows::<f64, NS>(block, &|i| p[i], &mut cx.f, &mut vals_f);
+                    target_vals.extend(block.rows.clone().zip(vals_f.iter().copied()));
+                    continue;
+                }
+                for (ci, chunk) in block.locals.chunks(DIRS).enumerate() {
+                    for (d, &g) in chunk.iter().enumerate() {
+                        slot[g] = d as u16;
+                    }
+                    vals_d.clear();
+                    let get = |i: usize| -> D {
+                        let s = slot[i];
+                        if s == u16::MAX {
+                            D::cst(p[i])
+                        } else {
+                            D::var(p[i], s as usize)
+                        }
+                    };
+                    self.block_rows::<D, NS>(block, &get, &mut cx.d, &mut vals_d);
+                    debug_assert_eq!(vals_d.len(), block.rows.len(), "{:?}", block.kind);
+                    if ci == 0 {
+                        target_vals.extend(block.rows.clone().zip(vals_d.iter().map(|v| v.re)));
+                    }
+                    for (r, v) in block.rows.clone().zip(vals_d.iter()) {
+                        for (d, &g) in chunk.iter().enumerate() {
+                            if v.eps[d] != 0.0 {
+                                target_jac.push((r, g, v.eps[d]));
+                            }
+                        }
+                    }
+                    for &g in chunk {
+                        slot[g] = u16::MAX;
+                    }
+                }
+            }
+            out
+        })
+    }
+
+    /// The values of one block's rows, in any scalar.
+    fn block_rows<S: Scalar, const NS: usize>(
+        &self,
+        block: &Block,
+        get: &impl Fn(usize) -> S,
+        m: &mut Motions<S, NS>,
+        out: &mut Vec<S>,
+    ) {
+        let sc = &self.sc;
+        let st = &sc.planner;
+        let fams = Families {
+            torque: TorqueLimits,
+            friction: FrictionCone,
+            clearance: &self.clearance,
+            closure: Closure,
+            balance: Balance,
+        };
+        match block.kind {
+            BlockKind::Interval { phase, interval } => {
+                let (s0, s1) = self.map.phases[phase].spline.interval_bounds(interval);
+                let half = 0.5 * (s1 - s0);
+                match st.transcription {
+                    Transcription::Taylor => {
+                        let at = At {
+                            phase,
+                            interval,
+                            s0: 0.5 * (s0 + s1),
+                            half,
+                        };
+                        m.long.eval(sc, &self.map, at, get);
+                        fams.functions(sc, at, &m.long, &mut m.ineq_long, &mut m.eq_long);
+                        for (f, g) in m.ineq_long.iter().enumerate() {
+                            let scale =
+                                self.rows[block.rows.start + f * (st.taylor_order + 1)].scale;
+                            inequality_rows(
+                                g,
+                                half,
+                                st.taylor_order,
+                                &self.bern,
+                                REMAINDER_SMOOTHING * scale,
+                                out,
+                            );
+                        }
+                        for h in &m.eq_long {
+                            equality_rows(h, half, st.equality_order, out);
+                        }
+                    }
+                    Transcription::Grid => {
+                        let g = st.grid_points;
+                        m.grid_ineq.clear();
+                        m.grid_eq.clear();
+                        for j in 0..g {
+                            // Points spread over the interval, its ends included.
+                            let frac = if g == 1 {
+                                0.5
+                            } else {
+                                j as f64 / (g - 1) as f64
+                            };
+                            let at = At {
+                                phase,
+                                interval,
+                                s0: s0 + frac * (s1 - s0),
+                                half: 0.0,
+                            };
+                            m.short.eval(sc, &self.map, at, get);
+                            fams.functions(sc, at, &m.short, &mut m.ineq_short, &mut m.eq_short);
+                            m.grid_ineq
+                                .push(m.ineq_short.iter().map(|x| x.c[0]).collect());
+                            m.grid_eq.push(m.eq_short.iter().map(|x| x.c[0]).collect());
+                        }
+                        for grid in [&m.grid_ineq, &m.grid_eq] {
+                            let nf = grid.first().map_or(0, |v| v.len());
+                            for f in 0..nf {
+                                for row in grid.iter() {
+                                    out.push(row[f]);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            BlockKind::Velocity { phase } => {
+                let layout = &self.map.phases[phase];
+                let t = get(layout.duration);
+                for (j, joint) in sc.model.joints.iter().enumerate() {
+                    for (i, w) in layout.spline.derivative_weights() {
+                        let dq = (get(self.map.joint(phase, j, i + 1))
+                            - get(self.map.joint(phase, j, i)))
+                            * w;
+                        out.push(dq - t * joint.velocity);
+                        out.push(-dq - t * joint.velocity);
+                    }
+                }
+            }
+            BlockKind::Boundary { k } => self.boundary_rows(k, get, m, out),
+            BlockKind::Cost { phase, interval } => {
+                let (s0, s1) = self.map.phases[phase].spline.interval_bounds(interval);
+                for (x, w) in GAUSS_LEGENDRE {
+                    let at = At {
+                        phase,
+                        interval,
+                        s0: s0 + 0.5 * (x + 1.0) * (s1 - s0),
+                        half: 0.0,
+                    };
+                    m.short.eval(sc, &self.map, at, get);
+                    // ∫ Γ² dt = T ∫ Γ² ds; the residual carries the square root of its weight.
+                    let weight = (m.short.duration * (0.5 * w * (s1 - s0))).sqrt();
+                    for tau in &m.short.tau {
+                        out.push(tau.c[0] * weight);
+                    }
+                }
+            }
+        }
+    }
+
+    fn boundary_rows<S: Scalar, const NS: usize>(
+        &self,
+        k: usize,
+        get: &impl Fn(usize) -> S,
+        m: &mut Motions<S, NS>,
+        out: &mut Vec<S>,
+    ) {
+        let sc = &self.sc;
+        let n_phases = sc.phases.len();
+        let pts = boundary_points(sc, &self.map, k);
+        let variables = sc.planner.base == BaseMode::Variables;
+        let coords: Vec<usize> = if variables {
+            (0..sc.model.dof()).collect()
+        } else {
+            (3..sc.model.dof()).collect()
+        };
+        if k == 0 || k == n_phases {
+            m.short.eval(sc, &self.map, pts[0], get);
+            for &c in &coords {
+                out.push(m.short.qd[c].c[0]);
+                out.push(m.short.qdd[c].c[0]);
+            }
+            return;
+        }
+        // pts[0]: the end of phase k − 1; pts[1]: the start of phase k.
+        m.short.eval(sc, &self.map, pts[0], get);
+        m.other.eval(sc, &self.map, pts[1], get);
+        for &c in &coords {
+            out.push(m.short.q[c].c[0] - m.other.q[c].c[0]);
+            out.push(m.short.qd[c].c[0] - m.other.qd[c].c[0]);
+            out.push(m.short.qdd[c].c[0] - m.other.qdd[c].c[0]);
+        }
+        let (before, after) = (&sc.phases[k - 1], &sc.phases[k]);
+        for s in &after.stances {
+            if before.stance_of(s.body).is_none() {
+                let f = frame_derivatives(sc, &m.short, s.body);
+                push_frame_rows(&f, &s.target, out);
+            }
+        }
+        for s in &before.stances {
+            if after.stance_of(s.body).is_none() {
+                let f = frame_derivatives(sc, &m.other, s.body);
+                push_frame_rows(&f, &s.target, out);
+            }
+        }
+    }
+}
+
+fn push_frame_rows<S: Scalar>(f: &[[S; 3]; 3], target: &[f64; 3], out: &mut Vec<S>) {
+    for a in 0..3 {
+        out.push(f[0][a] - target[a]);
+    }
+    for a in 0..3 {
+        out.push(f[1][a]);
+    }
+    for a in 0..3 {
+        out.push(f[2][a]);
+    }
+}
+
+/// The points a boundary's conditions are evaluated at.
+fn boundary_points(sc: &Scenario, map: &ParamMap, k: usize) -> Vec<At> {
+    let n = sc.phases.len();
+    let end = |p: usize| At {
+        phase: p,
+        interval: map.phases[p].spline.intervals - 1,
+        s0: 1.0,
+        half: 0.0,
+    };
+    let start = |p: usize| At {
+        phase: p,
+        interval: 0,
+        s0: 0.0,
+        half: 0.0,
+    };
+    if k == 0 {
+        vec![start(0)]
+    } else if k == n {
+        vec![end(n - 1)]
+    } else {
+        vec![end(k - 1), start(k)]
+    }
+}
+
+fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {
+    let m = &sc.model;
+    let n = sc.phases.len();
+    let variables = sc.planner.base == BaseMode::Variables;
+    let mut names: Vec<String> = Vec::new();
+    if variables {
+        names.extend(["base x", "base y", "base θ"].map(String::from));
+    }
+    names.extend(m.joints.iter().map(|j| j.name.clone()));
+    let mut out = Vec::new();
+    if k == 0 || k == n {
+        let when = if k == 0 { "start" } else { "end" };
+        for c in &names {
+            out.push((format!("{c} velocity at rest at {when}"), 1.0));
+            out.push((format!("{c} acceleration at rest at {when}"), 1.0));
+        }
+        return out;
+    }
+    for c in &names {
+        for what in ["position", "velocity", "acceleration"] {
+            out.push((format!("{c} {what} continuous into phase {k}"), 1.0));
+        }
+    }
+    let (before, after) = (&sc.phases[k - 1], &sc.phases[k]);
+    let frame_rows = |name: &str, how: &str, out: &mut Vec<(String, f64)>| {
+        for what in ["pose", "velocity", "acceleration"] {
+            for a in ["x", "y", "θ"] {
+                out.push((format!("{name} {how}: {what} {a}"), 1.0));
+            }
+        }
+    };
+    for s in &after.stances {
+        if before.stance_of(s.body).is_none() {
+            frame_rows(
+                &m.contacts[s.body].name,
+                &format!("arrives at the end of phase {}", k - 1),
+                &mut out,
+            );
+        }
+    }
+    for s in &before.stances {
+        if after.stance_of(s.body).is_none() {
+            frame_rows(
+                &m.contacts[s.body].name,
+                &format!("leaves at the start of phase {k}"),
+                &mut out,
+            );
+        }
+    }
+    out
+}
+
+#[derive(Default)]
+struct Partial {
+    values: Vec<(usize, f64)>,
+    residuals: Vec<(usize, f64)>,
+    jacobian: Vec<(usize, usize, f64)>,
+    residual_jacobian: Vec<(usize, usize, f64)>,
+}
+
+/// Reusable motion buffers of one scalar type.
+struct Motions<S: Scalar, const NS: usize> {
+    long: Motion<S, NS>,
+    short: Motion<S, 3>,
+    other: Motion<S, 3>,
+    ineq_long: Vec<Taylor<S, NS>>,
+    eq_long: Vec<Taylor<S, NS>>,
+    ineq_short: Vec<Taylor<S, 3>>,
+    eq_short: Vec<Taylor<S, 3>>,
+    grid_ineq: Vec<Vec<S>>,
+    grid_eq: Vec<Vec<S>>,
+}
+
+impl<S: Scalar, const NS: usize> Motions<S, NS> {
+    fn new(sc: &Scenario) -> Self {
+        Motions {
+            long: Motion::new(sc),
+            short: Motion::new(sc),
+            other: Motion::new(sc),
+            ineq_long: Vec::new(),
+            eq_long: Vec::new(),
+            ineq_short: Vec::new(),
+            eq_short: Vec::new(),
+            grid_ineq: Vec::new(),
+            grid_eq: Vec::new(),
+        }
+    }
+}
+
+struct Context<const NS: usize> {
+    f: Motions<f64, NS>,
+    d: Motions<D, NS>,
+}
+
+impl<const NS: usize> Context<NS> {
+    fn new(p: &Problem) -> Self {
+        Context {
+            f: Motions::new(&p.sc),
+            d: Motions::new(&p.sc),
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! From continuous functions to rows (METHOD.md §7).
+//!
+//! On an interval of half-width `w` in normalised time, a function's Taylor series at
+//! the centre, `g(σ) = Σ c_k σ^k`, is rescaled to `u = σ / w ∈ [−1, 1]`:
+//! `ĉ_k = c_k w^k`. Then
+//! - an inequality `g ≤ 0` becomes the `K + 1` rows `b_i + R ≤ 0`, where `b_i` are the
+//!   Bernstein coefficients of the order-K polynomial on `[−1, 1]` (which bound it from
+//!   above: the polynomial is their convex combination) and `R = |ĉ_{K+1}| + 2|ĉ_{K+2}|`
+//!   is the neglected tail at the interval's ends if the coefficients after K + 1 decay
+//!   at least geometrically with ratio 1/2 (`|x|` smoothed near zero so the rows stay
+//!   differentiable). `R` is an **estimate** of the truncation error, not a rigorous
+//!   bound, and the dense verifier measures what it misses. On smooth random motions the
+//!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
+//!   (torques there swing by 150 N m within one interval: the force distribution's
+//!   series converge slowly); this estimate missed none;
+//! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0`.
+
+use crate::scalar::{Scalar, Taylor};
+
+/// `B[i][k]`: the weight of `ĉ_k` in the `i`-th Bernstein coefficient of
+/// `Σ_{k≤K} ĉ_k u^k` on `u ∈ [−1, 1]`. Row-major `(K + 1)²`.
+pub fn bernstein_matrix(order: usize) -> Vec<f64> {
+    let n = order + 1;
+    let binom = |a: usize, b: usize| -> f64 {
+        if b > a {
+            return 0.0;
+        }
+        (0..b).fold(1.0, |acc, i| acc * (a - i) as f64 / (i + 1) as f64)
+    };
+    // u = 2v − 1: monomial coefficients in v, a_j = Σ_k ĉ_k C(k, j) 2^j (−1)^{k−j}.
+    let mut to_v = vec![0.0; n * n]; // [j][k]
+    for k in 0..n {
+        for j in 0..=k {
+            let sign = if (k - j) % 2 == 0 { 1.0 } else { -1.0 };
+            to_v[j * n + k] = binom(k, j) * 2f64.powi(j as i32) * sign;
+        }
+    }
+    // b_i = Σ_{j≤i} C(i, j) / C(K, j) a_j
+    let mut out = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let w = binom(i, j) / binom(order, j);
+            for k in 0..n {
+                out[i * n + k] += w * to_v[j * n + k];
+            }
+        }
+    }
+    out
+}
+
+/// The rows of an inequality on one interval (`order + 1` of them) into `out`; `eps`
+/// (in the function's unit) smooths `|x|` as `√(x² + ε²)`, which only adds to `R`.
+pub fn inequality_rows<S: Scalar, const N: usize>(
+    g: &Taylor<S, N>,
+    half_width: f64,
+    order: usize,
+    bern: &[f64],
+    eps: f64,
+    out: &mut Vec<S>,
+) {
+    let n = order + 1;
+    let mut scaled = [S::zero(); N];
+    let mut w = 1.0;
+    for k in 0..N {
+        scaled[k] = g.c[k] * w;
+        w *= half_width;
+    }
+    let smooth_abs = |x: S| (x * x + eps * eps).sqrt();
+    let mut remainder = S::zero();
+    for (i, k) in (order + 1..(order + 3).min(N)).enumerate() {
+        remainder += smooth_abs(scaled[k]) * (1.0 + i as f64);
+    }
+    for i in 0..n {
+        let mut b = remainder;
+        for k in 0..n {
+            let c = bern[i * n + k];
+            if c != 0.0 {
+                b += scaled[k] * c;
+            }
+        }
+        out.push(b);
+    }
+}
+
+/// The rows of an equality on one interval (`equality_order + 1` of them).
+pub fn equality_rows<S: Scalar, const N: usize>(
+    h: &Taylor<S, N>,
+    half_width: f64,
+    equality_order: usize,
+    out: &mut Vec<S>,
+) {
+    let mut w = 1.0;
+    for k in 0..=equality_order {
+        out.push(h.c[k] * w);
+        w *= half_width;
+    }
+}
+
+/// Gauss-Legendre nodes and weights on [−1, 1], 6 points (exact to degree 11).
+pub const GAUSS_LEGENDRE: [(f64, f64); 6] = [
+    (-0.932_469_514_203_152, 0.171_324_492_379_170_3),
+    (-0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (-0.238_619_186_083_196_9, 0.467_913_934_572_691_1),
+    (0.238_619_186_083_196_9, 0.467_913_934_572_691_1),
+    (0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (0.932_469_514_203_152, 0.171_324_492_379_170_3),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bernstein_coefficients_bound_the_polynomial_and_match_its_ends() {
+        let order = 6;
+        let bern = bernstein_matrix(order);
+        let c = [0.3, -1.2, 0.5, 2.0, -0.7, 0.1, 0.4];
+        let p = |u: f64| {
+            c.iter()
+                .enumerate()
+                .map(|(k, ck)| ck * u.powi(k as i32))
+                .sum::<f64>()
+        };
+        let g = Taylor::<f64, 8>::from_coeffs([c[0], c[1], c[2], c[3], c[4], c[5], c[6], 0.0]);
+        let mut rows = Vec::new();
+        inequality_rows(&g, 1.0, order, &bern, 0.0, &mut rows);
+        let max = (0..=2000)
+            .map(|i| p(-1.0 + i as f64 / 1000.0))
+            .fold(f64::MIN, f64::max);
+        let bmax = rows.iter().cloned().fold(f64::MIN, f64::max);
+        assert!(bmax >= max - 1e-12, "{bmax} < {max}");
+        assert!((rows[0] - p(-1.0)).abs() < 1e-12);
+        assert!((rows[order] - p(1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gauss_legendre_integrates_degree_eleven() {
+        let f = |x: f64| x.powi(10) + 3.0 * x.powi(11) - x.powi(2);
+        let q: f64 = GAUSS_LEGENDRE.iter().map(|(x, w)| w * f(*x)).sum();
+        assert!((q - (2.0 / 11.0 - 2.0 / 3.0)).abs() < 1e-13);
+    }
+}

@@ -1,0 +1,181 @@
+//! The dense verifier: plain f64, independent of the transcription. Every interval is
+//! sampled at many instants plus its ends; per family it reports the largest
+//! violation and where it happens, the largest closure residual and the cost.
+
+use super::families::{Clearance, SURFACE_DEPTH};
+use super::motion::{At, Motion};
+use super::Problem;
+use crate::model::scenario::ForceMode;
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Worst {
+    /// `max(0, g)` in the family's own unit.
+    pub violation: f64,
+    pub phase: usize,
+    pub interval: usize,
+    /// Motion time (s).
+    pub t: f64,
+    /// Which joint, contact point or pair.
+    pub what: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Verification {
+    pub samples_per_interval: usize,
+    pub joint_position: Worst,
+    pub joint_velocity: Worst,
+    pub torque: Worst,
+    pub friction: Worst,
+    pub clearance: Worst,
+    /// Largest closure residual: position (m) and angle (rad).
+    pub closure_position: Worst,
+    pub closure_angle: Worst,
+    /// `D_b − Σ G f` (forces = "variables"; zero otherwise by construction).
+    pub balance: Worst,
+    /// Smallest friction margin `(μ f_n − |f_t|) / (μ f_n)` (−1 where `f_n ≤ 0`).
+    pub min_margin: f64,
+    /// ∫ Σ τ² dt by the trapezoidal rule on the dense samples.
+    pub cost: f64,
+    pub duration: f64,
+}
+
+impl Verification {
+    /// The largest inequality violation over every family.
+    pub fn max_inequality(&self) -> f64 {
+        [
+            &self.joint_position,
+            &self.joint_velocity,
+            &self.torque,
+            &self.friction,
+            &self.clearance,
+        ]
+        .iter()
+        .map(|w| w.violation)
+        .fold(0.0, f64::max)
+    }
+}
+
+fn worst() -> Worst {
+    Worst {
+        violation: 0.0,
+        phase: 0,
+        interval: 0,
+        t: 0.0,
+        what: String::new(),
+    }
+}
+
+fn update(w: &mut Worst, v: f64, at: At, t: f64, what: impl FnOnce() -> String) {
+    if v > w.violation {
+        *w = Worst {
+            violation: v,
+            phase: at.phase,
+            interval: at.interval,
+            t,
+            what: what(),
+        };
+    }
+}
+
+impl Problem {
+    /// Samples every interval at `samples` instants (its ends included).
+    pub fn verify(&self, p: &[f64], samples: usize) -> Verification {
+        let sc = &self.sc;
+        let m = &sc.model;
+        let mut mo = Motion::<f64, 3>::new(sc);
+        let get = |i: usize| p[i];
+        let mut v = Verification {
+            samples_per_interval: samples,
+            joint_position: worst(),
+            joint_velocity: worst(),
+            torque: worst(),
+            friction: worst(),
+            clearance: worst(),
+            closure_position: worst(),
+            closure_angle: worst(),
+            balance: worst(),
+            min_margin: 1.0,
+            cost: 0.0,
+            duration: 0.0,
+        };
+        let mut t0 = 0.0;
+        for (k, ph) in sc.phases.iter().enumerate() {
+            let layout = &self.map.phases[k];
+            let dur = p[layout.duration];
+            for i in 0..ph.intervals {
+                let (s0, s1) = layout.spline.interval_bounds(i);
+                let mut prev: Option<(f64, f64)> = None;
+                for j in 0..samples {
+                    let s = s0 + (s1 - s0) * j as f64 / (samples - 1).max(1) as f64;
+                    let at = At {
+                        phase: k,
+                        interval: i,
+                        s0: s,
+                        half: 0.0,
+                    };
+                    let t = t0 + s * dur;
+                    mo.eval(sc, &self.map, at, &get);
+                    for (jj, joint) in m.joints.iter().enumerate() {
+                        let q = mo.q[3 + jj].c[0];
+                        let lim = (q - joint.position[1]).max(joint.position[0] - q);
+                        update(&mut v.joint_position, lim, at, t, || joint.name.clone());
+                        let qd = mo.qd[3 + jj].c[0].abs() - joint.velocity;
+                        update(&mut v.joint_velocity, qd, at, t, || joint.name.clone());
+                        let tau = mo.tau[jj].c[0].abs() - joint.torque;
+                        update(&mut v.torque, tau, at, t, || joint.name.clone());
+                    }
+                    for pf in &mo.points {
+                        let (n, tg) = (pf.normal.c[0], pf.tangential.c[0]);
+                        let g = (-n).max(tg.abs() - sc.friction * n);
+                        let name = || format!("{}[{}]", m.contacts[pf.body].name, pf.point);
+                        update(&mut v.friction, g, at, t, name);
+                        let margin = if n > 0.0 {
+                            (sc.friction * n - tg.abs()) / (sc.friction * n)
+                        } else {
+                            -1.0
+                        };
+                        v.min_margin = v.min_margin.min(margin);
+                    }
+                    for c in &self.clearance.per_phase[k] {
+                        if c.exempt.contains(&i) {
+                            continue;
+                        }
+                        let surf = &sc.surfaces[c.surface];
+                        let w = mo.ws.links[c.link].transform(c.point);
+                        let wv = [w[0].c[0], w[1].c[0]];
+                        if Clearance::concerns(surf, wv) && surf.height(wv) > -SURFACE_DEPTH {
+                            update(&mut v.clearance, c.need - surf.height(wv), at, t, || {
+                                c.label.clone()
+                            });
+                        }
+                    }
+                    for (b, s) in ph.stances.iter().enumerate() {
+                        let r = &mo.closure[3 * b..3 * b + 3];
+                        let pos = (r[0].c[0].powi(2) + r[1].c[0].powi(2)).sqrt();
+                        let name = || m.contacts[s.body].name.clone();
+                        update(&mut v.closure_position, pos, at, t, name);
+                        update(&mut v.closure_angle, r[2].c[0].abs(), at, t, || {
+                            m.contacts[s.body].name.clone()
+                        });
+                    }
+                    if sc.planner.forces == ForceMode::Variables {
+                        for (a, r) in mo.balance.iter().enumerate() {
+                            update(&mut v.balance, r.c[0].abs(), at, t, || {
+                                ["force x", "force y", "moment"][a].to_string()
+                            });
+                        }
+                    }
+                    let sq: f64 = mo.tau.iter().map(|x| x.c[0] * x.c[0]).sum();
+                    if let Some((tp, sp)) = prev {
+                        v.cost += 0.5 * (sq + sp) * (t - tp);
+                    }
+                    prev = Some((t, sq));
+                }
+            }
+            t0 += dur;
+        }
+        v.duration = t0;
+        v
+    }
+}

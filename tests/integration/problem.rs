@@ -1,0 +1,530 @@
+//! The motion problem: computed base and forces, Taylor models, exact Jacobians.
+
+use crate::util::{repo, Rng};
+use multicontact::model::dynamics::{mass_matrix, rnea};
+use multicontact::model::kinematics::point_jacobian;
+use multicontact::model::scenario::{PlannerFile, Transcription};
+use multicontact::model::{Scenario, Workspace};
+use multicontact::problem::families::Family;
+use multicontact::problem::motion::{At, Motion};
+use multicontact::problem::Problem;
+use multicontact::scalar::Taylor;
+use multicontact::trajectory::params::ParamKind;
+
+fn scenario(name: &str, planner: PlannerFile) -> Scenario {
+    let path = repo().join("scenarios").join(format!("{name}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sc = Scenario::load(&path).unwrap();
+    Scenario::from_texts(&path, &text, &sc.robot_file, &sc.robot_text, Some(&planner)).unwrap()
+}
+
+/// A random P well inside its bounds, smooth as plans are: each joint follows a random
+/// sinusoid of motion time (3 rad/s, a tenth of its range), read at its control points'
+/// Greville abscissae.
+fn random_p(pb: &Problem, seed: u64) -> Vec<f64> {
+    let mut rng = Rng::new(seed);
+    let map = &pb.map;
+    let phases: Vec<f64> = (0..map.n_joints()).map(|_| 3.0 * rng.next()).collect();
+    let mut p: Vec<f64> = (0..map.len())
+        .map(|i| {
+            let (lo, hi) = (map.lower[i], map.upper[i]);
+            match map.kinds[i] {
+                ParamKind::Duration { .. } => lo + (hi - lo) * (0.5 + 0.3 * rng.next()),
+                ParamKind::LogWeight { .. } => 0.5 * rng.next(),
+                ParamKind::Joint { .. } => 0.0,
+                ParamKind::Base { coord, .. } => {
+                    (if coord == 1 { 0.8 } else { 0.0 }) + 0.1 * rng.next()
+                }
+                ParamKind::Force { comp, .. } => {
+                    (if comp == 1 { 0.25 } else { 0.0 }) + 0.05 * rng.next()
+                }
+            }
+        })
+        .collect();
+    let mut t0 = 0.0;
+    for (k, layout) in map.phases.iter().enumerate() {
+        let dur = p[layout.duration];
+        let sp = &layout.spline;
+        for (j, joint) in pb.sc.model.joints.iter().enumerate() {
+            let (lo, hi) = (joint.position[0], joint.position[1]);
+            for c in 0..sp.n_control() {
+                let greville: f64 =
+                    sp.knots[c + 1..=c + sp.degree].iter().sum::<f64>() / sp.degree as f64;
+                let t = t0 + dur * greville;
+                p[map.joint(k, j, c)] =
+                    0.5 * (lo + hi) + 0.1 * (hi - lo) * (3.0 * t + phases[j]).sin();
+            }
+        }
+        t0 += dur;
+    }
+    p
+}
+
+#[test]
+fn standing_still_on_two_feet() {
+    // One phase, both feet at the same target: a symmetric posture, at rest.
+    let walk = repo().join("scenarios/walk.toml");
+    let sc0 = Scenario::load(&walk).unwrap();
+    let text = r#"
+name = "stand"
+robot = "robots/walker.toml"
+[environment]
+friction = 2.0
+surfaces = [ { name = "ground", from = [-1.0, 0.0], to = [3.0, 0.0] } ]
+[planner]
+case = 1
+[[phases]]
+intervals = 2
+duration = { min = 0.5, max = 2.0, initial = 1.0 }
+stances = { left_foot = [0.0, 0.0, 0.0], right_foot = [0.0, 0.0, 0.0] }
+"#;
+    let sc = Scenario::from_texts(
+        &repo().join("scenarios/stand.toml"),
+        text,
+        &sc0.robot_file,
+        &sc0.robot_text,
+        None,
+    )
+    .unwrap();
+    let pb = Problem::new(sc).unwrap();
+    let m = &pb.sc.model;
+    // Posture: hips 0.1, knees −0.2, ankles 0.1 on both legs, constant in time.
+    let posture = [0.1, -0.2, 0.1, 0.1, -0.2, 0.1];
+    let mut p = pb.map.zero_guess(&pb.sc);
+    for (i, k) in pb.map.kinds.iter().enumerate() {
+        if let ParamKind::Joint { joint, .. } = *k {
+            p[i] = posture[joint];
+        }
+    }
+    let mut mo = Motion::<f64, 3>::new(&pb.sc);
+    mo.eval(
+        &pb.sc,
+        &pb.map,
+        At {
+            phase: 0,
+            interval: 1,
+            s0: 0.7,
+            half: 0.0,
+        },
+        &|i| p[i],
+    );
+    // The base a hand computation gives: the ankle above the foot frame, legs up to the hip.
+    let sum = 0.1f64 - 0.2 + 0.1;
+    assert!(sum.abs() < 1e-15);
+    let theta = 0.0; // foot angle 0 = base angle + hip + knee + ankle
+                     // World angles of thigh and shank; a limb at angle φ points along (sin φ, −cos φ).
+    let (thigh, shank) = (0.1f64, 0.1f64 - 0.2);
+    let ankle = [0.0, 0.07];
+    let knee_pos = [ankle[0] - 0.40 * shank.sin(), ankle[1] + 0.40 * shank.cos()];
+    let hip_pos = [
+        knee_pos[0] - 0.39 * thigh.sin(),
+        knee_pos[1] + 0.39 * thigh.cos(),
+    ];
+    assert!(
+        (mo.q[0].c[0] - hip_pos[0]).abs() < 1e-12,
+        "{} vs {}",
+        mo.q[0].c[0],
+        hip_pos[0]
+    );
+    assert!((mo.q[1].c[0] - hip_pos[1]).abs() < 1e-12);
+    assert!((mo.q[2].c[0] - theta).abs() < 1e-12);
+    assert!(mo.closure.iter().all(|r| r.c[0].abs() < 1e-14));
+    assert!(
+        mo.qd.iter().chain(&mo.qdd).all(|x| x.c[0].abs() < 1e-12),
+        "at rest"
+    );
+    // Forces carry the weight; no tangential force; margins 1.
+    let weight = m.total_mass() * m.gravity;
+    let total_n: f64 = mo.points.iter().map(|p| p.normal.c[0]).sum();
+    assert!((total_n - weight).abs() < 1e-9 * weight);
+    for pf in &mo.points {
+        assert!(
+            pf.tangential.c[0].abs() < 1e-9,
+            "tangential {}",
+            pf.tangential.c[0]
+        );
+        assert!(pf.normal.c[0] > 0.0);
+    }
+    // By symmetry each foot carries half, and heel and toe share it by the lever rule
+    // about the centre of mass (case 1: equal weights, minimum norm).
+    let com = multicontact::model::dynamics::center_of_mass(m, &mo.ws);
+    let (heel, toe) = (-0.05, 0.19);
+    let com_x = com[0].c[0];
+    let lf: Vec<f64> = mo.points.iter().map(|p| p.normal.c[0]).collect();
+    assert!(
+        (lf[0] - lf[2]).abs() < 1e-9 && (lf[1] - lf[3]).abs() < 1e-9,
+        "{lf:?}"
+    );
+    // Moment balance about the heel: toe force × (toe − heel) = (W/2) (com − heel).
+    let want_toe = 0.5 * weight * (com_x - heel) / (toe - heel);
+    assert!(
+        (lf[1] - want_toe).abs() < 1e-9 * weight,
+        "{} vs {want_toe}",
+        lf[1]
+    );
+    // Torques equal the static gravity torques of each subtree, by a hand moment balance.
+    let g = m.gravity;
+    for (j, joint) in m.joints.iter().enumerate() {
+        let pj = mo.ws.links[joint.child].pos;
+        let pj = [pj[0].c[0], pj[1].c[0]];
+        let mut moment = 0.0;
+        for (l, link) in m.links.iter().enumerate() {
+            if m.support[l].contains(&j) {
+                let c = mo.ws.links[l].transform(link.com);
+                moment += (c[0].c[0] - pj[0]) * (-link.mass * g);
+            }
+        }
+        for pf in &mo.points {
+            if m.support[m.contacts[pf.body].link].contains(&j) {
+                let r = [pf.pos[0].c[0] - pj[0], pf.pos[1].c[0] - pj[1]];
+                moment += r[0] * pf.force[1].c[0] - r[1] * pf.force[0].c[0];
+            }
+        }
+        let tau = mo.tau[j].c[0];
+        assert!(
+            (tau + moment).abs() < 1e-9 * weight,
+            "{}: τ {tau} vs {}",
+            joint.name,
+            -moment
+        );
+    }
+}
+
+/// `M q̄̈ + h − Σ Jᵀ f = [0; τ]` along random trajectories: the split formulas (B1-B2,
+/// F1-F2, E3) against the full equations of motion.
+#[test]
+fn computed_base_and_forces_satisfy_the_equations_of_motion() {
+    for (name, case) in [("walk", 3), ("climb", 2), ("cartwheel", 1)] {
+        let pb = Problem::new(scenario(
+            name,
+            PlannerFile {
+                case: Some(case),
+                ..Default::default()
+            },
+        ))
+        .unwrap();
+        let m = &pb.sc.model;
+        let dof = m.dof();
+        let p = random_p(&pb, 17);
+        let mut mo = Motion::<f64, 3>::new(&pb.sc);
+        let mut ws = Workspace::<f64>::new(m);
+        let mut rng = Rng::new(2);
+        for k in 0..pb.sc.phases.len() {
+            let s = 0.5 + 0.45 * rng.next();
+            let at = At {
+                phase: k,
+                interval: pb.map.phases[k].spline.interval_of(s),
+                s0: s,
+                half: 0.0,
+            };
+            mo.eval(&pb.sc, &pb.map, at, &|i| p[i]);
+            let q: Vec<f64> = mo.q.iter().map(|x| x.c[0]).collect();
+            let qd: Vec<f64> = mo.qd.iter().map(|x| x.c[0]).collect();
+            let qdd: Vec<f64> = mo.qdd.iter().map(|x| x.c[0]).collect();
+            let mut h = vec![0.0; dof];
+            rnea(m, &mut ws, &q, &qd, &vec![0.0; dof], &mut h);
+            let mut mm = vec![0.0; dof * dof];
+            mass_matrix(m, &mut ws, &q, &mut mm);
+            let mut lhs: Vec<f64> = (0..dof)
+                .map(|r| h[r] + (0..dof).map(|c| mm[r * dof + c] * qdd[c]).sum::<f64>())
+                .collect();
+            let mut jac = vec![[0.0; 2]; dof];
+            for pf in &mo.points {
+                let pos = [pf.pos[0].c[0], pf.pos[1].c[0]];
+                point_jacobian(m, &ws, m.contacts[pf.body].link, pos, &mut jac);
+                for c in 0..dof {
+                    lhs[c] -= jac[c][0] * pf.force[0].c[0] + jac[c][1] * pf.force[1].c[0];
+                }
+            }
+            let scale = lhs
+                .iter()
+                .chain(h.iter())
+                .fold(1.0f64, |a, x| a.max(x.abs()));
+            for r in 0..3 {
+                assert!(
+                    lhs[r].abs() < 1e-9 * scale,
+                    "{name} phase {k} base row {r}: {}",
+                    lhs[r]
+                );
+            }
+            for j in 0..m.n_joints() {
+                assert!(
+                    (lhs[3 + j] - mo.tau[j].c[0]).abs() < 1e-9 * scale,
+                    "{name} phase {k} joint {j}"
+                );
+            }
+        }
+    }
+}
+
+/// Case 1 is the weighted minimum-norm solution of (E2), computed here by an SVD of
+/// `G W^{-1/2}`; cases 2-3 with equal weights give the same forces.
+#[test]
+fn case_one_is_the_weighted_minimum_norm_and_equal_weights_reduce_to_it() {
+    let pbs: Vec<Problem> = (1..=3)
+        .map(|c| {
+            Problem::new(scenario(
+                "climb",
+                PlannerFile {
+                    case: Some(c),
+                    ..Default::default()
+                },
+            ))
+            .unwrap()
+        })
+        .collect();
+    let alpha = pbs[0].sc.planner.tangential_weight;
+    let base_p = random_p(&pbs[0], 5);
+    let mut forces: Vec<Vec<[f64; 2]>> = Vec::new();
+    for pb in &pbs {
+        // Same joint trajectories and durations; every ln β = 0.
+        let p: Vec<f64> = (0..pb.map.len())
+            .map(|i| match pb.map.kinds[i] {
+                ParamKind::LogWeight { .. } => 0.0,
+                ParamKind::Joint {
+                    phase,
+                    joint,
+                    control,
+                } => base_p[pbs[0].map.joint(phase, joint, control)],
+                ParamKind::Duration { phase } => base_p[pbs[0].map.phases[phase].duration],
+                _ => unreachable!(),
+            })
+            .collect();
+        let mut mo = Motion::<f64, 3>::new(&pb.sc);
+        mo.eval(
+            &pb.sc,
+            &pb.map,
+            At {
+                phase: 4,
+                interval: 2,
+                s0: 0.6,
+                half: 0.0,
+            },
+            &|i| p[i],
+        );
+        if forces.is_empty() {
+            // Independent: y = pinv(G W^{-1/2}) D_b, f = W^{-1/2} y, in world axes.
+            let n = mo.points.len();
+            let pb_pos = [mo.q[0].c[0], mo.q[1].c[0]];
+            let mut a = nalgebra::DMatrix::zeros(3, 2 * n);
+            for (k, pf) in mo.points.iter().enumerate() {
+                let st = pb.sc.phases[4].stance_of(pf.body).unwrap();
+                let (s, c) = st.target[2].sin_cos();
+                let (t, nn) = ([c, s], [-s, c]);
+                let r = [pf.pos[0].c[0] - pb_pos[0], pf.pos[1].c[0] - pb_pos[1]];
+                // Columns: y_t (scaled by α^{-1/2}) and y_n for this point.
+                for (col, dir, w) in [(2 * k, t, 1.0 / alpha.sqrt()), (2 * k + 1, nn, 1.0)] {
+                    a[(0, col)] = dir[0] * w;
+                    a[(1, col)] = dir[1] * w;
+                    a[(2, col)] = (r[0] * dir[1] - r[1] * dir[0]) * w;
+                }
+            }
+            let db = nalgebra::DVector::from_vec(vec![mo.d[0].c[0], mo.d[1].c[0], mo.d[2].c[0]]);
+            let y = a.clone().svd(true, true).solve(&db, 1e-12).unwrap();
+            for (k, pf) in mo.points.iter().enumerate() {
+                let st = pb.sc.phases[4].stance_of(pf.body).unwrap();
+                let (s, c) = st.target[2].sin_cos();
+                let ft = y[2 * k] / alpha.sqrt();
+                let fnn = y[2 * k + 1];
+                let want = [ft * c - fnn * s, ft * s + fnn * c];
+                for a in 0..2 {
+                    assert!(
+                        (pf.force[a].c[0] - want[a]).abs() < 1e-8 * (1.0 + want[a].abs()),
+                        "point {k}: {} vs {}",
+                        pf.force[a].c[0],
+                        want[a]
+                    );
+                }
+            }
+        }
+        forces.push(
+            mo.points
+                .iter()
+                .map(|p| [p.force[0].c[0], p.force[1].c[0]])
+                .collect(),
+        );
+    }
+    for c in 1..3 {
+        for (a, b) in forces[0].iter().zip(&forces[c]) {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "case {} differs",
+                c + 1
+            );
+        }
+    }
+}
+
+/// On smooth random P, every inequality's Bernstein rows (polynomial + remainder
+/// estimate) lie above its dense samples on the interval: torques, friction cones and
+/// clearances, on both robots.
+#[test]
+fn taylor_models_bound_the_dense_samples() {
+    for name in ["walk", "climb"] {
+        let pb = Problem::new(scenario(name, PlannerFile::default())).unwrap();
+        let p = random_p(&pb, 3);
+        let ev = pb.evaluate(&p, false);
+        let order = pb.sc.planner.taylor_order;
+        let mut gaps: Vec<(f64, multicontact::problem::families::Family)> = Vec::new();
+        for b in &pb.blocks {
+            let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
+                continue;
+            };
+            let ineq_rows: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
+            let nf = ineq_rows.len() / (order + 1);
+            let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
+            let mut dense = vec![f64::MIN; nf];
+            for j in 0..=100 {
+                let at = At {
+                    phase,
+                    interval,
+                    s0: s0 + (s1 - s0) * j as f64 / 100.0,
+                    half: 0.0,
+                };
+                let (g, _) = pb.functions_at(&p, at);
+                assert_eq!(g.len(), nf);
+                for f in 0..nf {
+                    dense[f] = dense[f].max(g[f]);
+                }
+            }
+            for f in 0..nf {
+                let rows = &ineq_rows[f * (order + 1)..(f + 1) * (order + 1)];
+                let bound = rows.iter().map(|&r| ev.values[r]).fold(f64::MIN, f64::max);
+                let info = &pb.rows[rows[0]];
+                assert!(bound >= dense[f], "{name} phase {phase} interval {interval} {:?} {}: bound {bound} below dense max {}", info.family, info.label, dense[f]);
+                if info.family != Family::Clearance
+                    || dense[f] > -1.0 + 1e-12
+                    || bound > -1.0 + 1e-12
+                {
+                    gaps.push((bound - dense[f], info.family));
+                }
+            }
+        }
+        for fam in [Family::Torque, Family::Friction, Family::Clearance] {
+            let mut g: Vec<f64> = gaps.iter().filter(|x| x.1 == fam).map(|x| x.0).collect();
+            g.sort_by(f64::total_cmp);
+            if let (Some(lo), Some(hi)) = (g.first(), g.last()) {
+                eprintln!("{name} {fam:?}: {} functions, bound above dense max by min {lo:.3e}, median {:.3e}, max {hi:.3e}", g.len(), g[g.len() / 2]);
+            }
+        }
+    }
+}
+
+#[test]
+fn grid_and_taylor_give_the_same_cost() {
+    let t = Problem::new(scenario("cartwheel", PlannerFile::default())).unwrap();
+    let g = Problem::new(scenario(
+        "cartwheel",
+        PlannerFile {
+            transcription: Some(Transcription::Grid),
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    let p = random_p(&t, 8);
+    let (et, eg) = (t.evaluate(&p, false), g.evaluate(&p, false));
+    assert!(et.cost > 0.0);
+    assert_eq!(et.cost, eg.cost);
+    // The quadrature against the verifier's dense trapezoid.
+    let v = t.verify(&p, 400);
+    assert!(
+        (v.cost - et.cost).abs() < 1e-4 * et.cost,
+        "{} vs {}",
+        v.cost,
+        et.cost
+    );
+}
+
+/// Every Jacobian entry (zeros included) of a sample of columns against central
+/// differences, on every scenario and both transcriptions.
+#[test]
+fn jacobians_match_central_differences() {
+    let configs: Vec<(&str, PlannerFile)> = vec![
+        ("walk", PlannerFile::default()),
+        (
+            "climb",
+            PlannerFile {
+                case: Some(2),
+                ..Default::default()
+            },
+        ),
+        (
+            "cartwheel",
+            PlannerFile {
+                transcription: Some(Transcription::Grid),
+                case: Some(1),
+                ..Default::default()
+            },
+        ),
+    ];
+    for (name, planner) in configs {
+        let pb = Problem::new(scenario(name, planner)).unwrap();
+        let p = random_p(&pb, 23);
+        let ev = pb.evaluate(&p, true);
+        let n_rows = pb.rows.len();
+        let mut rng = Rng::new(99);
+        let cols: Vec<usize> = (0..40)
+            .map(|_| ((rng.next() + 1.0) * 0.5 * pb.n_params() as f64) as usize % pb.n_params())
+            .collect();
+        let mut worst: f64 = 0.0;
+        for &c in &cols {
+            // Rows reach 1e3-1e4 in their units: a step this size keeps round-off below
+            // the O(h²) truncation error.
+            let h = 1e-4 * p[c].abs().max(1.0);
+            // Fourth-order central differences: (8 (f₁ − f₋₁) − (f₂ − f₋₂)) / 12h.
+            let at = |k: f64| {
+                let mut pp = p.clone();
+                pp[c] += k * h;
+                pb.evaluate(&pp, false)
+            };
+            let (e1, em1, e2, em2) = (at(1.0), at(-1.0), at(2.0), at(-2.0));
+            let fd4 = |a: &[f64], b: &[f64], c2: &[f64], d: &[f64], r: usize| {
+                (8.0 * (a[r] - b[r]) - (c2[r] - d[r])) / (12.0 * h)
+            };
+            let mut col = vec![0.0; n_rows];
+            for &(r, cc, v) in &ev.jacobian {
+                if cc == c {
+                    col[r] += v;
+                }
+            }
+            let mut rcol = vec![0.0; pb.n_residuals];
+            for &(r, cc, v) in &ev.residual_jacobian {
+                if cc == c {
+                    rcol[r] += v;
+                }
+            }
+            for r in 0..n_rows {
+                let fd = fd4(&e1.values, &em1.values, &e2.values, &em2.values, r);
+                let err = (col[r] - fd).abs() / (1.0 + fd.abs().max(col[r].abs()));
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-6,
+                    "{name}: d row {r} ({:?} {}) / d {}: {} vs fd {fd}",
+                    pb.rows[r].family,
+                    pb.rows[r].label,
+                    pb.map.describe(&pb.sc, c),
+                    col[r]
+                );
+            }
+            for r in 0..pb.n_residuals {
+                let fd = fd4(
+                    &e1.residuals,
+                    &em1.residuals,
+                    &e2.residuals,
+                    &em2.residuals,
+                    r,
+                );
+                assert!(
+                    (rcol[r] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{name}: cost residual {r} / {}",
+                    pb.map.describe(&pb.sc, c)
+                );
+            }
+        }
+        eprintln!(
+            "{name}: worst relative Jacobian error {worst:.2e} over {} columns",
+            cols.len()
+        );
+        let _ = Taylor::<f64, 2>::variable(0.0);
+    }
+}
