@@ -3,7 +3,7 @@
 use crate::util::{repo, Rng};
 use multicontact::model::dynamics::{mass_matrix, rnea};
 use multicontact::model::kinematics::point_jacobian;
-use multicontact::model::scenario::{PlannerFile, Transcription};
+use multicontact::model::scenario::{BaseMode, CostMode, ForceMode, PlannerFile, Transcription};
 use multicontact::model::{Scenario, Workspace};
 use multicontact::problem::families::Family;
 use multicontact::problem::motion::{At, Motion};
@@ -32,8 +32,14 @@ fn random_p(pb: &Problem, seed: u64) -> Vec<f64> {
                 ParamKind::Duration { .. } => lo + (hi - lo) * (0.5 + 0.3 * rng.next()),
                 ParamKind::LogWeight { .. } => 0.5 * rng.next(),
                 ParamKind::Joint { .. } => 0.0,
-                ParamKind::Base { coord, .. } => {
-                    (if coord == 1 { 0.8 } else { 0.0 }) + 0.1 * rng.next()
+                ParamKind::Base {
+                    coord,
+                    control,
+                    phase,
+                } => {
+                    // A smooth base near a standing pose, drifting forward.
+                    let x = 0.05 * (0.7 * control as f64 + phase as f64).sin();
+                    [0.15 * phase as f64 + x, 0.84 + 0.3 * x, 0.2 * x][coord]
                 }
                 ParamKind::Force { comp, .. } => {
                     (if comp == 1 { 0.25 } else { 0.0 }) + 0.05 * rng.next()
@@ -456,6 +462,22 @@ fn jacobians_match_central_differences() {
                 ..Default::default()
             },
         ),
+        (
+            "walk",
+            PlannerFile {
+                base: Some(BaseMode::Variables),
+                taylor_order: Some(5),
+                ..Default::default()
+            },
+        ),
+        (
+            "cartwheel",
+            PlannerFile {
+                forces: Some(ForceMode::Variables),
+                cost: Some(CostMode::None),
+                ..Default::default()
+            },
+        ),
     ];
     for (name, planner) in configs {
         let pb = Problem::new(scenario(name, planner)).unwrap();
@@ -468,9 +490,10 @@ fn jacobians_match_central_differences() {
             .collect();
         let mut worst: f64 = 0.0;
         for &c in &cols {
-            // Rows reach 1e3-1e4 in their units: a step this size keeps round-off below
-            // the O(h²) truncation error.
-            let h = 1e-4 * p[c].abs().max(1.0);
+            // Rows reach 1e3-1e4 in their units and the smoothed |x| of the remainder
+            // estimate curves sharply: a small step with fourth-order differences keeps
+            // both truncation and round-off below 1e-8.
+            let h = 2e-5 * p[c].abs().max(1.0);
             // Fourth-order central differences: (8 (f₁ − f₋₁) − (f₂ − f₋₂)) / 12h.
             let at = |k: f64| {
                 let mut pp = p.clone();
@@ -526,5 +549,65 @@ fn jacobians_match_central_differences() {
             cols.len()
         );
         let _ = Taylor::<f64, 2>::variable(0.0);
+    }
+}
+
+/// With the base as variables, a base spline that follows the computed base makes the
+/// closure residuals of the computed-base problem; with forces as variables, the
+/// computed forces make the balance residual vanish.
+#[test]
+fn rejected_alternatives_reduce_to_the_method() {
+    let comp = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&comp, 31);
+    let at = At {
+        phase: 3,
+        interval: 1,
+        s0: 0.4,
+        half: 0.0,
+    };
+    let mut mc = Motion::<f64, 3>::new(&comp.sc);
+    mc.eval(&comp.sc, &comp.map, at, &|i| p[i]);
+    // Forces as variables, set (at this instant) to the computed ones in contact-frame
+    // components: a spline whose every control point is that value is that constant.
+    let fv = Problem::new(scenario(
+        "walk",
+        PlannerFile {
+            forces: Some(ForceMode::Variables),
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    let weight = fv.sc.model.total_mass() * fv.sc.model.gravity;
+    let pv: Vec<f64> = (0..fv.map.len())
+        .map(|i| match fv.map.kinds[i] {
+            ParamKind::Joint {
+                phase,
+                joint,
+                control,
+            } => p[comp.map.joint(phase, joint, control)],
+            ParamKind::Duration { phase } => p[comp.map.phases[phase].duration],
+            ParamKind::Force {
+                phase,
+                point,
+                comp: c,
+                ..
+            } if phase == 3 => {
+                let pf = &mc.points[point];
+                (if c == 0 {
+                    pf.tangential.c[0]
+                } else {
+                    pf.normal.c[0]
+                }) / weight
+            }
+            _ => 0.0,
+        })
+        .collect();
+    let mut mv = Motion::<f64, 3>::new(&fv.sc);
+    mv.eval(&fv.sc, &fv.map, at, &|i| pv[i]);
+    for r in &mv.balance {
+        assert!(r.c[0].abs() < 1e-9 * weight, "balance residual {}", r.c[0]);
+    }
+    for j in 0..comp.sc.model.n_joints() {
+        assert!((mv.tau[j].c[0] - mc.tau[j].c[0]).abs() < 1e-9 * weight);
     }
 }

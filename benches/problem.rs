@@ -1,0 +1,50 @@
+//! `cargo bench --bench problem`: one full evaluation (every constraint value and the
+//! sparse Jacobian, the cost residuals and theirs) of each benchmark scenario at the
+//! paper's initial guess, and the values alone. Median of 11 runs.
+
+use multicontact::model::Scenario;
+use multicontact::problem::Problem;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn median(mut f: impl FnMut()) -> Duration {
+    f();
+    let mut v: Vec<Duration> = (0..11)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed()
+        })
+        .collect();
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    println!(
+        "{:<10} {:>10} {:>12} {:>14} {:>16} {:>12}",
+        "scenario", "parameters", "constraints", "jacobian nnz", "values+jacobian", "values only"
+    );
+    for name in ["cartwheel", "walk", "climb"] {
+        let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
+        let pb = Problem::new(sc).expect("problem");
+        let p = pb.map.zero_guess(&pb.sc);
+        let ev = pb.evaluate(&p, true);
+        let full = median(|| {
+            std::hint::black_box(pb.evaluate(&p, true));
+        });
+        let values = median(|| {
+            std::hint::black_box(pb.evaluate(&p, false));
+        });
+        println!(
+            "{:<10} {:>10} {:>12} {:>14} {:>13.1} ms {:>9.1} ms",
+            name,
+            pb.n_params(),
+            pb.rows.len(),
+            ev.jacobian.len() + ev.residual_jacobian.len(),
+            full.as_secs_f64() * 1e3,
+            values.as_secs_f64() * 1e3
+        );
+    }
+}
