@@ -9,4 +9,5 @@ pub mod error;
 pub mod model;
 pub mod problem;
 pub mod scalar;
+pub mod solver;
 pub mod trajectory;

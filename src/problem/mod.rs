@@ -10,6 +10,7 @@
 
 pub mod families;
 pub mod motion;
+pub mod nlp;
 pub mod transcription;
 pub mod verify;
 

@@ -1,0 +1,87 @@
+//! The motion problem as the solver's NLP: cost `Σ r²` with its Gauss-Newton model,
+//! rows scaled by their units, one quasi-Newton block per interval and boundary.
+
+use super::{BlockKind, Problem};
+use crate::solver::{Nlp, NlpEval};
+use std::ops::Range;
+
+impl Nlp for Problem {
+    fn n(&self) -> usize {
+        self.n_params()
+    }
+    fn m(&self) -> usize {
+        self.rows.len()
+    }
+    fn lower(&self) -> &[f64] {
+        &self.map.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.map.upper
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        self.rows[row].equality
+    }
+    fn row_scale(&self, row: usize) -> f64 {
+        self.rows[row].scale
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        // Linear rows have no curvature to learn.
+        self.blocks
+            .iter()
+            .filter(|b| !matches!(b.kind, BlockKind::Velocity { .. }))
+            .map(|b| (b.locals.clone(), b.rows.clone()))
+            .collect()
+    }
+    fn row_family(&self, row: usize) -> String {
+        self.rows[row].family.name().to_string()
+    }
+    fn eval(&self, x: &[f64], derivatives: bool) -> NlpEval {
+        let ev = self.evaluate(x, derivatives);
+        let mut hess = Vec::new();
+        let mut grad = vec![0.0; x.len()];
+        if derivatives {
+            grad = ev.cost_gradient(x.len());
+            // Gauss-Newton 2 JᵣᵀJᵣ, block by block: a block's residuals share its locals.
+            let mut by_row: Vec<Vec<(usize, f64)>> = vec![Vec::new(); self.n_residuals];
+            for &(r, c, v) in &ev.residual_jacobian {
+                by_row[r].push((c, v));
+            }
+            for b in &self.cost_blocks {
+                let loc = &b.locals;
+                let k = loc.len();
+                let mut pos = std::collections::HashMap::with_capacity(k);
+                for (i, &g) in loc.iter().enumerate() {
+                    pos.insert(g, i);
+                }
+                let mut h = vec![0.0; k * k];
+                for r in b.rows.clone() {
+                    let row = &by_row[r];
+                    for &(ci, vi) in row {
+                        let pi = pos[&ci];
+                        for &(cj, vj) in row {
+                            h[pi * k + pos[&cj]] += 2.0 * vi * vj;
+                        }
+                    }
+                }
+                for i in 0..k {
+                    for j in 0..k {
+                        let (gi, gj) = (loc[i], loc[j]);
+                        if gi <= gj && h[i * k + j] != 0.0 {
+                            hess.push((gi, gj, h[i * k + j]));
+                        }
+                    }
+                }
+            }
+        }
+        NlpEval {
+            f: ev.cost,
+            grad,
+            g: ev.values,
+            jac: ev.jacobian,
+            hess,
+        }
+    }
+}

@@ -1,0 +1,91 @@
+//! The convex subproblem, assembled in sparse form and solved by Clarabel.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// `min ½ xᵀPx + qᵀx` s.t. equality rows `A_eq x = b_eq`, inequality rows `A_in x ≤ b_in`.
+#[derive(Debug, Default)]
+pub struct Qp {
+    pub n: usize,
+    /// Upper-triangular entries of P (i ≤ j); repeated entries add up.
+    pub p: Vec<(usize, usize, f64)>,
+    pub q: Vec<f64>,
+    pub eq: Vec<(usize, usize, f64)>,
+    pub b_eq: Vec<f64>,
+    pub ineq: Vec<(usize, usize, f64)>,
+    pub b_in: Vec<f64>,
+}
+
+pub struct QpSolution {
+    pub x: Vec<f64>,
+    /// Multipliers: equality rows, then inequality rows (≥ 0).
+    pub z_eq: Vec<f64>,
+    pub z_in: Vec<f64>,
+    pub status: SolverStatus,
+}
+
+impl Qp {
+    pub fn solve(&self) -> QpSolution {
+        let n = self.n;
+        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        for &(i, j, v) in &self.p {
+            debug_assert!(i <= j, "P must be upper triangular");
+            pi.push(i);
+            pj.push(j);
+            pv.push(v);
+        }
+        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let m_eq = self.b_eq.len();
+        let m_in = self.b_in.len();
+        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+        for &(r, c, v) in &self.eq {
+            ai.push(r);
+            aj.push(c);
+            av.push(v);
+        }
+        for &(r, c, v) in &self.ineq {
+            ai.push(m_eq + r);
+            aj.push(c);
+            av.push(v);
+        }
+        let a = CscMatrix::new_from_triplets(m_eq + m_in, n, ai, aj, av);
+        let mut b = self.b_eq.clone();
+        b.extend_from_slice(&self.b_in);
+        let mut cones = Vec::new();
+        if m_eq > 0 {
+            cones.push(SupportedConeT::ZeroConeT(m_eq));
+        }
+        if m_in > 0 {
+            cones.push(SupportedConeT::NonnegativeConeT(m_in));
+        }
+        // Tighter than the defaults: the SQP reads its convergence off these multipliers.
+        let settings = DefaultSettings::<f64> {
+            verbose: false,
+            max_iter: 200,
+            tol_gap_abs: 1e-10,
+            tol_gap_rel: 1e-10,
+            tol_feas: 1e-10,
+            tol_ktratio: 1e-8,
+            ..Default::default()
+        };
+        let mut solver = match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(_) => {
+                return QpSolution {
+                    x: vec![0.0; n],
+                    z_eq: vec![0.0; m_eq],
+                    z_in: vec![0.0; m_in],
+                    status: SolverStatus::NumericalError,
+                };
+            }
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        QpSolution {
+            x: sol.x.clone(),
+            z_eq: sol.z[..m_eq].to_vec(),
+            z_in: sol.z[m_eq..].to_vec(),
+            status: sol.status,
+        }
+    }
+}

@@ -1,0 +1,231 @@
+//! The solver on small NLPs with known answers.
+
+use super::*;
+
+/// Hock-Schittkowski problem 71.
+struct Hs71 {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Nlp for Hs71 {
+    fn n(&self) -> usize {
+        4
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lo
+    }
+    fn upper(&self) -> &[f64] {
+        &self.hi
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        row == 1
+    }
+    fn has_cost_hessian(&self) -> bool {
+        false
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        let f = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
+        let grad = vec![
+            x[3] * (2.0 * x[0] + x[1] + x[2]),
+            x[0] * x[3],
+            x[0] * x[3] + 1.0,
+            x[0] * (x[0] + x[1] + x[2]),
+        ];
+        // 25 − x1x2x3x4 ≤ 0;  Σx² − 40 = 0
+        let g = vec![
+            25.0 - x[0] * x[1] * x[2] * x[3],
+            x.iter().map(|v| v * v).sum::<f64>() - 40.0,
+        ];
+        let p = x[0] * x[1] * x[2] * x[3];
+        let mut jac = Vec::new();
+        for i in 0..4 {
+            jac.push((0, i, -p / x[i]));
+            jac.push((1, i, 2.0 * x[i]));
+        }
+        NlpEval {
+            f,
+            grad,
+            g,
+            jac,
+            hess: Vec::new(),
+        }
+    }
+}
+
+#[test]
+fn hock_schittkowski_71() {
+    let nlp = Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    };
+    let st = Settings {
+        max_iterations: 200,
+        ..Default::default()
+    };
+    let r = solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true);
+    assert_eq!(
+        r.status,
+        Status::Converged,
+        "after {} iterations at {:?}",
+        r.iterations,
+        r.x
+    );
+    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
+    for i in 0..4 {
+        assert!(
+            (r.x[i] - want[i]).abs() < 1e-5,
+            "x[{i}] = {} vs {}",
+            r.x[i],
+            want[i]
+        );
+    }
+    assert!((r.cost - 17.014_017_3).abs() < 1e-6, "f = {}", r.cost);
+    assert!(r.iterations < 60, "{} iterations", r.iterations);
+}
+
+/// min |A x − b|² s.t. x₀ + x₁ + x₂ = 1, x ≥ 0 (a Gauss-Newton cost, exact Hessian).
+struct Cls;
+
+impl Cls {
+    const A: [[f64; 3]; 4] = [
+        [1.0, 2.0, 0.0],
+        [0.0, 1.0, 1.0],
+        [1.0, 0.0, 3.0],
+        [2.0, 1.0, 1.0],
+    ];
+    const B: [f64; 4] = [1.0, 2.0, 0.5, 3.0];
+}
+
+impl Nlp for Cls {
+    fn n(&self) -> usize {
+        3
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[0.0; 3]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 3]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        let r: Vec<f64> = (0..4)
+            .map(|i| (0..3).map(|j| Self::A[i][j] * x[j]).sum::<f64>() - Self::B[i])
+            .collect();
+        let f = r.iter().map(|v| v * v).sum();
+        let grad = (0..3)
+            .map(|j| (0..4).map(|i| 2.0 * Self::A[i][j] * r[i]).sum())
+            .collect();
+        let mut hess = Vec::new();
+        for a in 0..3 {
+            for b in a..3 {
+                hess.push((
+                    a,
+                    b,
+                    (0..4).map(|i| 2.0 * Self::A[i][a] * Self::A[i][b]).sum(),
+                ));
+            }
+        }
+        NlpEval {
+            f,
+            grad,
+            g: vec![x[0] + x[1] + x[2] - 1.0],
+            jac: vec![(0, 0, 1.0), (0, 1, 1.0), (0, 2, 1.0)],
+            hess,
+        }
+    }
+}
+
+#[test]
+fn constrained_least_squares() {
+    let r = solve(&Cls, &[0.0, 0.0, 0.0], &Settings::default(), |_| true);
+    assert_eq!(
+        r.status,
+        Status::Converged,
+        "after {} iterations at {:?}",
+        r.iterations,
+        r.x
+    );
+    // The KKT solution computed by hand elimination: x₂ = 1 − x₀ − x₁, active x ≥ 0 checked
+    // by an independent dense search below.
+    let f = |x: [f64; 3]| -> f64 {
+        (0..4)
+            .map(|i| ((0..3).map(|j| Cls::A[i][j] * x[j]).sum::<f64>() - Cls::B[i]).powi(2))
+            .sum()
+    };
+    let mut best = (f64::MAX, [0.0; 3]);
+    let k = 400;
+    for a in 0..=k {
+        for b in 0..=(k - a) {
+            let x = [
+                a as f64 / k as f64,
+                b as f64 / k as f64,
+                (k - a - b) as f64 / k as f64,
+            ];
+            let v = f(x);
+            if v < best.0 {
+                best = (v, x);
+            }
+        }
+    }
+    assert!(r.cost <= best.0 + 1e-9, "{} vs grid {}", r.cost, best.0);
+    assert!((r.cost - best.0).abs() < 1e-3);
+    assert!((r.x.iter().sum::<f64>() - 1.0).abs() < 1e-8);
+    assert!(r.x.iter().all(|&v| v >= -1e-9));
+}
+
+/// x² ≤ −1 cannot hold.
+struct Impossible;
+
+impl Nlp for Impossible {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 2]
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        row == 1
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: x[0] * x[0] + x[1] * x[1],
+            grad: vec![2.0 * x[0], 2.0 * x[1]],
+            g: vec![x[0] * x[0] + 1.0, x[1] - 3.0],
+            jac: vec![(0, 0, 2.0 * x[0]), (1, 1, 1.0)],
+            hess: vec![(0, 0, 2.0), (1, 1, 2.0)],
+        }
+    }
+    fn row_family(&self, row: usize) -> String {
+        ["impossible", "line"][row].into()
+    }
+}
+
+#[test]
+fn infeasible_problem_is_reported() {
+    let r = solve(&Impossible, &[1.0, 0.0], &Settings::default(), |_| true);
+    assert_eq!(r.status, Status::Infeasible, "{:?}", r.status);
+    assert_eq!(r.violated, vec!["impossible".to_string()]);
+    // The feasible part is still met.
+    assert!((r.x[1] - 3.0).abs() < 1e-6);
+}
