@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod error;
 pub mod model;
+pub mod planner;
 pub mod problem;
 pub mod scalar;
 pub mod solver;

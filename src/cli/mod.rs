@@ -2,6 +2,7 @@
 
 mod check;
 mod output;
+pub mod plan;
 
 use crate::error::Error;
 use clap::{Parser, Subcommand};
@@ -29,6 +30,74 @@ pub enum Command {
     /// of its stances within the joint bounds with the other bodies above the surfaces.
     /// Exits 2 when a file is invalid or a phase has no such posture.
     Check(CheckArgs),
+    /// Plan a scenario's motion and verify it densely.
+    ///
+    /// Builds the optimal control problem (joint B-splines per phase, base and contact
+    /// forces computed from the joints, continuous constraints over whole intervals),
+    /// solves it by sequential convex programming on Clarabel, checks the result at
+    /// 201 instants per interval and writes the plan (scenario texts, settings, P).
+    /// Flags override the scenario's [planner] fields. Exits 1 when the planner does not
+    /// converge (the plan is still written).
+    Plan(PlanArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// Scenario file (TOML)
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// Where to write the plan (JSON; default out/NAME.plan.json)
+    #[arg(short, long, value_name = "PLAN")]
+    pub output: Option<PathBuf>,
+    /// Initial guess: the paper's all-zero one, or per-phase static postures
+    #[arg(long, value_enum, default_value = "posture")]
+    pub init: crate::problem::init::Init,
+    /// Force weights: 1 uniform, 2 per body, 3 per point
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub case: Option<u8>,
+    #[arg(long, value_enum)]
+    pub transcription: Option<crate::model::scenario::Transcription>,
+    #[arg(long)]
+    pub taylor_order: Option<usize>,
+    #[arg(long)]
+    pub grid_points: Option<usize>,
+    #[arg(long)]
+    pub equality_order: Option<usize>,
+    #[arg(long, value_enum)]
+    pub base: Option<crate::model::scenario::BaseMode>,
+    #[arg(long, value_enum)]
+    pub forces: Option<crate::model::scenario::ForceMode>,
+    #[arg(long, value_enum)]
+    pub cost: Option<crate::model::scenario::CostMode>,
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
+    /// B-spline degree of the joint trajectories
+    #[arg(long)]
+    pub degree: Option<usize>,
+    /// Continuity C^k of the joint B-splines across intervals
+    #[arg(long)]
+    pub continuity: Option<usize>,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+impl PlanArgs {
+    pub fn overrides(&self) -> crate::model::scenario::PlannerFile {
+        crate::model::scenario::PlannerFile {
+            case: self.case,
+            transcription: self.transcription,
+            taylor_order: self.taylor_order,
+            grid_points: self.grid_points,
+            equality_order: self.equality_order,
+            base: self.base,
+            forces: self.forces,
+            cost: self.cost,
+            max_iterations: self.max_iterations,
+            degree: self.degree,
+            continuity: self.continuity,
+            ..Default::default()
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -54,5 +123,13 @@ pub struct OutputArgs {
 pub fn run(cli: Cli) -> Result<i32, Error> {
     match cli.command {
         Command::Check(args) => check::run(&args),
+        Command::Plan(args) => plan::run(&args),
     }
+}
+
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether the user asked to stop (Ctrl-C): long work checks it and finishes cleanly.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
 }

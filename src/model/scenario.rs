@@ -61,6 +61,7 @@ pub struct PlannerFile {
     pub clearance: Option<f64>,
     pub max_iterations: Option<usize>,
     pub degree: Option<usize>,
+    pub continuity: Option<usize>,
     pub force_degree: Option<usize>,
 }
 
@@ -80,25 +81,25 @@ pub struct DurationFile {
     pub initial: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Transcription {
     Taylor,
     Grid,
 }
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum BaseMode {
     Computed,
     Variables,
 }
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum ForceMode {
     Computed,
     Variables,
 }
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum CostMode {
     Torque,
@@ -129,6 +130,9 @@ pub struct PlannerSettings {
     pub max_iterations: usize,
     /// Degree of the joint (and base) B-splines: 3 or more so q̈ is continuous.
     pub degree: usize,
+    /// Continuity of the joint B-splines across intervals (C^k, at least 2 so q̈ is
+    /// continuous); each interval adds `degree − continuity` control points per joint.
+    pub continuity: usize,
     /// Degree of the force B-splines when forces = "variables" (3: the paper's 4th order).
     pub force_degree: usize,
 }
@@ -147,13 +151,34 @@ impl Default for PlannerSettings {
             cost: CostMode::Torque,
             clearance: 0.01,
             max_iterations: 1000,
-            degree: 4,
+            degree: 5,
+            continuity: 2,
             force_degree: 3,
         }
     }
 }
 
 impl PlannerSettings {
+    /// Every field set: the settings as a `[planner]` table.
+    pub fn to_file(&self) -> PlannerFile {
+        PlannerFile {
+            case: Some(self.case),
+            tangential_weight: Some(self.tangential_weight),
+            transcription: Some(self.transcription),
+            taylor_order: Some(self.taylor_order),
+            grid_points: Some(self.grid_points),
+            equality_order: Some(self.equality_order),
+            base: Some(self.base),
+            forces: Some(self.forces),
+            cost: Some(self.cost),
+            clearance: Some(self.clearance),
+            max_iterations: Some(self.max_iterations),
+            degree: Some(self.degree),
+            continuity: Some(self.continuity),
+            force_degree: Some(self.force_degree),
+        }
+    }
+
     /// Applies the fields a file (or the command line) sets, then validates.
     pub fn resolve(file: &str, prefix: &str, p: &PlannerFile) -> Result<PlannerSettings> {
         let d = PlannerSettings::default();
@@ -170,6 +195,7 @@ impl PlannerSettings {
             clearance: p.clearance.unwrap_or(d.clearance),
             max_iterations: p.max_iterations.unwrap_or(d.max_iterations),
             degree: p.degree.unwrap_or(d.degree),
+            continuity: p.continuity.unwrap_or(d.continuity),
             force_degree: p.force_degree.unwrap_or(d.force_degree),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
@@ -221,6 +247,15 @@ impl PlannerSettings {
             return Err(err(
                 "degree",
                 format!("must be in 3..=7 (q̈ continuous), got {}", s.degree),
+            ));
+        }
+        if s.continuity < 2 || s.continuity >= s.degree {
+            return Err(err(
+                "continuity",
+                format!(
+                    "must be at least 2 (q̈ continuous) and below degree ({}), got {}",
+                    s.degree, s.continuity
+                ),
             ));
         }
         if !(1..=7).contains(&s.force_degree) {
@@ -547,6 +582,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         clearance: o.clearance.or(base.clearance),
         max_iterations: o.max_iterations.or(base.max_iterations),
         degree: o.degree.or(base.degree),
+        continuity: o.continuity.or(base.continuity),
         force_degree: o.force_degree.or(base.force_degree),
     }
 }

@@ -29,10 +29,11 @@ pub struct At {
 pub fn locals(sc: &Scenario, map: &ParamMap, at: At) -> Vec<usize> {
     let l = &map.phases[at.phase];
     let d = l.spline.degree;
+    let first = l.spline.first_control(at.interval);
     let mut v = Vec::new();
     for j in 0..map.n_joints() {
         for c in 0..=d {
-            v.push(map.joint(at.phase, j, at.interval + c));
+            v.push(map.joint(at.phase, j, first + c));
         }
     }
     v.push(l.duration);
@@ -40,7 +41,7 @@ pub fn locals(sc: &Scenario, map: &ParamMap, at: At) -> Vec<usize> {
     if sc.planner.base == BaseMode::Variables {
         for coord in 0..3 {
             for c in 0..=d {
-                v.push(map.base(at.phase, coord, at.interval + c));
+                v.push(map.base(at.phase, coord, first + c));
             }
         }
     }
@@ -48,7 +49,7 @@ pub fn locals(sc: &Scenario, map: &ParamMap, at: At) -> Vec<usize> {
         for point in 0..l.points.len() {
             for comp in 0..2 {
                 for c in 0..=fs.degree {
-                    v.push(map.force(at.phase, point, comp, at.interval + c));
+                    v.push(map.force(at.phase, point, comp, fs.first_control(at.interval) + c));
                 }
             }
         }
@@ -122,7 +123,7 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
         let series = |start: &dyn Fn(usize) -> usize| -> T<S, N> {
             let mut c = [S::zero(); N];
             for local in 0..=deg {
-                let v = p(start(at.interval + local));
+                let v = p(start(spline.first_control(at.interval) + local));
                 for k in 0..=deg.min(N - 1) {
                     c[k] += v * tm[local * (deg + 1) + k];
                 }
@@ -274,7 +275,7 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
             for (ci, cv) in comp.iter_mut().enumerate() {
                 let mut c = [S::zero(); N];
                 for local in 0..=deg {
-                    let v = p(map.force(at.phase, k, ci, at.interval + local)) * weight;
+                    let v = p(map.force(at.phase, k, ci, fs.first_control(at.interval) + local)) * weight;
                     for kk in 0..=deg.min(N - 1) {
                         c[kk] += v * tm[local * (deg + 1) + kk];
                     }

@@ -5,6 +5,15 @@ use super::{BlockKind, Problem};
 use crate::solver::{Nlp, NlpEval};
 use std::ops::Range;
 
+impl Problem {
+    /// `Σ_j (τ_max,j / 10)² · Σ T_initial` (N² m² s): the cost's unit in the solver.
+    pub fn cost_reference(&self) -> f64 {
+        let t: f64 = self.sc.phases.iter().map(|p| p.duration.initial).sum();
+        let tau: f64 = self.sc.model.joints.iter().map(|j| (0.1 * j.torque).powi(2)).sum();
+        (tau * t).max(1e-12)
+    }
+}
+
 impl Nlp for Problem {
     fn n(&self) -> usize {
         self.n_params()
@@ -39,7 +48,18 @@ impl Nlp for Problem {
         self.rows[row].family.name().to_string()
     }
     fn eval(&self, x: &[f64], derivatives: bool) -> NlpEval {
-        let ev = self.evaluate(x, derivatives);
+        let mut ev = self.evaluate(x, derivatives);
+        // The cost in units of a reference (every joint at a tenth of its torque limit for
+        // the initial total duration), so that multipliers and penalties are O(1)-O(1e3)
+        // instead of O(1e6): the QPs stay well conditioned.
+        let w = 1.0 / self.cost_reference().sqrt();
+        for r in &mut ev.residuals {
+            *r *= w;
+        }
+        for t in &mut ev.residual_jacobian {
+            t.2 *= w;
+        }
+        ev.cost *= w * w;
         let mut hess = Vec::new();
         let mut grad = vec![0.0; x.len()];
         if derivatives {

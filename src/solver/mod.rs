@@ -214,8 +214,13 @@ pub fn solve<N: Nlp>(
         let viol = violation(nlp, &cur.gs);
         let merit = cur.ev.f + mu * penalty_sum(nlp, &cur.gs);
         // ---- the elastic trust-region QP in (d, t, s⁺, s⁻)
+        let t_build = Instant::now();
         let (qp, map) = build_qp(nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu);
+        let t_solve = Instant::now();
         let sol = qp.solve();
+        if std::env::var("SQP_DEBUG").is_ok() {
+            eprintln!("  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms", qp.n, qp.b_eq.len(), qp.b_in.len(), qp.p.len(), (t_solve - t_build).as_secs_f64() * 1e3, t_solve.elapsed().as_secs_f64() * 1e3);
+        }
         use clarabel::solver::SolverStatus as S;
         if !matches!(sol.status, S::Solved | S::AlmostSolved) {
             radius *= 0.25;
@@ -294,7 +299,11 @@ pub fn solve<N: Nlp>(
         }
         let accepted = finite(&trial) && rho > 0.1 && actual > 0.0;
         if accepted {
+            let t_eval = Instant::now();
             let next = at(trial.x, true);
+            if std::env::var("SQP_DEBUG").is_ok() {
+                eprintln!("  eval with derivatives {:.0} ms", t_eval.elapsed().as_secs_f64() * 1e3);
+            }
             update_bfgs(nlp, &mut blocks, &cur, &next, &lam, &scale, learn_cost);
             if rho > 0.75 && step > 0.9 * radius {
                 radius = (2.0 * radius).min(st.max_radius);
@@ -306,17 +315,28 @@ pub fn solve<N: Nlp>(
             stalled += 1;
         }
         lambda = lam;
-        // Exact penalty needs μ above the multipliers; and when the QP keeps its slacks
-        // (the linearisation cannot be met within the region) push harder.
+        // Exact penalty needs μ above the multipliers of the rows the step satisfies
+        // (an elastic row's multiplier is μ itself and says nothing). When the step
+        // model has converged with the constraints still violated, the penalty is too
+        // weak: raise it (TrajOpt's outer loop).
         let slack = map.slack_sum(&sol.x);
-        if lam_max > mu / 1.5 {
-            mu = (2.0 * lam_max).min(st.max_penalty);
-        } else if slack > st.feasibility_tol
-            && accepted
-            && violation(nlp, &cur.gs) > st.feasibility_tol
-            && pred < 1e-3 * mu * slack
+        let lam_sat = map
+            .rows
+            .iter()
+            .map(|&r| lambda[r].abs())
+            .filter(|l| *l < 0.99 * mu)
+            .fold(0.0f64, f64::max);
+        let _ = lam_max;
+        if lam_sat > mu / 1.5 {
+            mu = (2.0 * lam_sat).min(st.max_penalty);
+        }
+        let cur_viol = violation(nlp, &cur.gs);
+        if cur_viol > st.feasibility_tol
+            && slack > 0.0
+            && (pred <= 1e-6 * (1.0 + merit.abs()) || radius < 1e-6)
         {
             mu = (10.0 * mu).min(st.max_penalty);
+            radius = radius.max(1e-3);
         }
         let rec = record(
             it,
@@ -467,18 +487,22 @@ fn build_qp<N: Nlp>(
             n_in_rows += 1;
         }
     }
-    // Variables: d (n), t (one per kept inequality), s⁺ and s⁻ (one each per equality).
-    let t0 = n;
-    let sp0 = t0 + n_in_rows;
-    let sn0 = sp0 + n_eq;
-    let nv = sn0 + n_eq;
-    let mut qp = Qp {
-        n: nv,
-        q: vec![0.0; nv],
-        ..Default::default()
-    };
+    // Variables: d (n), then elastic slacks only for the rows violated now: t for
+    // inequalities, s⁺ and s⁻ for equalities. Every other row holds at d = 0 (which
+    // the region and the bounds contain), so the QP is always feasible.
+    let tol = 1e-12;
+    let elastic: Vec<bool> = rows.iter().map(|&r| if eq[r] { cur.gs[r].abs() > tol } else { cur.gs[r] > tol }).collect();
+    let mut slot = vec![usize::MAX; m];
+    let mut nv = n;
+    for (k, &r) in rows.iter().enumerate() {
+        if elastic[k] {
+            slot[r] = nv;
+            nv += if eq[r] { 2 } else { 1 };
+        }
+    }
+    let mut qp = Qp { n: nv, q: vec![0.0; nv], ..Default::default() };
     qp.q[..n].copy_from_slice(&cur.ev.grad);
-    for k in t0..nv {
+    for k in n..nv {
         qp.q[k] = mu;
     }
     qp.p.extend(cur.ev.hess.iter().copied());
@@ -510,22 +534,26 @@ fn build_qp<N: Nlp>(
     qp.b_eq = vec![0.0; n_eq];
     let mut b_in = vec![0.0; n_in_rows];
     for &r in &rows {
+        let k = pos[r];
+        let sl = slot[r];
         if eq[r] {
-            let k = pos[r];
             // g + J d − s⁺ + s⁻ = 0
-            qp.eq.push((k, sp0 + k, -1.0));
-            qp.eq.push((k, sn0 + k, 1.0));
+            if sl != usize::MAX {
+                qp.eq.push((k, sl, -1.0));
+                qp.eq.push((k, sl + 1, 1.0));
+            }
             qp.b_eq[k] = -cur.gs[r];
         } else {
-            let k = pos[r];
             // g + J d − t ≤ 0
-            qp.ineq.push((k, t0 + k, -1.0));
+            if sl != usize::MAX {
+                qp.ineq.push((k, sl, -1.0));
+            }
             b_in[k] = -cur.gs[r];
         }
     }
     let mut nrow = n_in_rows;
     // t, s⁺, s⁻ ≥ 0
-    for k in t0..nv {
+    for k in n..nv {
         qp.ineq.push((nrow, k, -1.0));
         b_in.push(0.0);
         nrow += 1;
@@ -548,7 +576,7 @@ fn build_qp<N: Nlp>(
             rows,
             eq_pos,
             in_pos,
-            slacks: t0..nv,
+            slacks: n..nv,
         },
     )
 }

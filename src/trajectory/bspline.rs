@@ -1,8 +1,11 @@
 //! Clamped uniform B-splines on a phase's normalised time `s ∈ [0, 1]`, with knot spans
 //! exactly the phase's intervals.
 //!
-//! On interval `i` the spline is one polynomial of degree `d` in `s`, set by the `d + 1`
-//! control points `i..=i+d`. Everything the problem needs is the map from those control
+//! Interior knots have multiplicity `r = d − continuity`, so the spline is
+//! `C^continuity` across intervals and every interval adds `r` control points of freedom
+//! (with `r = 1`, the classic maximally smooth spline). On interval `i` the spline is one
+//! polynomial of degree `d` in `s`, set by the `d + 1` control points starting at
+//! [`BSpline::first_control`]`(i) = i·r`. Everything the problem needs is the map from those control
 //! points to the polynomial's Taylor coefficients at a point (`taylor_matrix`), so the
 //! same code serves interval centres, grid points, quadrature nodes and phase ends.
 
@@ -10,27 +13,37 @@
 pub struct BSpline {
     pub degree: usize,
     pub intervals: usize,
+    /// Multiplicity of the interior knots.
+    pub multiplicity: usize,
     /// Clamped knot vector: `degree + 1` zeros, the interior knots `i/m`, `degree + 1` ones.
     pub knots: Vec<f64>,
 }
 
 impl BSpline {
-    pub fn new(degree: usize, intervals: usize) -> Self {
-        assert!(degree >= 1 && intervals >= 1);
+    /// A spline of `degree` on `intervals` equal spans, `C^continuity` at their joins.
+    pub fn new(degree: usize, intervals: usize, continuity: usize) -> Self {
+        assert!(degree >= 1 && intervals >= 1 && continuity < degree);
+        let multiplicity = degree - continuity;
         let mut knots = vec![0.0; degree + 1];
         for i in 1..intervals {
-            knots.push(i as f64 / intervals as f64);
+            knots.extend(std::iter::repeat_n(i as f64 / intervals as f64, multiplicity));
         }
         knots.extend(std::iter::repeat_n(1.0, degree + 1));
         BSpline {
             degree,
             intervals,
+            multiplicity,
             knots,
         }
     }
 
     pub fn n_control(&self) -> usize {
-        self.intervals + self.degree
+        self.degree + 1 + (self.intervals - 1) * self.multiplicity
+    }
+
+    /// The first of the `degree + 1` control points that shape interval `i`.
+    pub fn first_control(&self, i: usize) -> usize {
+        i * self.multiplicity
     }
 
     /// The interval holding `s` (the last one for `s = 1`).
@@ -46,11 +59,12 @@ impl BSpline {
     }
 
     /// `T[c][k]`: the `k`-th Taylor coefficient at `s` (in powers of `s − s₀`) of the
-    /// basis function of local control point `c` (global `interval + c`), on the
+    /// basis function of local control point `c` (global `first_control(interval) + c`), on the
     /// polynomial piece of `interval`. `(degree + 1)²` entries, row-major by `c`.
     pub fn taylor_matrix(&self, interval: usize, s: f64) -> Vec<f64> {
         let p = self.degree;
-        let span = interval + p; // knots[span] <= s < knots[span + 1] on this piece
+        // knots[span] <= s < knots[span + 1] on this piece: the last copy of its left knot.
+        let span = p + interval * self.multiplicity;
         let ders = basis_derivatives(&self.knots, span, s, p, p);
         let mut t = vec![0.0; (p + 1) * (p + 1)];
         let mut fact = 1.0;
@@ -73,7 +87,7 @@ impl BSpline {
         (0..self.n_control() - 1)
             .map(|i| {
                 let du = self.knots[i + self.degree + 1] - self.knots[i + 1];
-                (i, p / du)
+                (i, if du > 0.0 { p / du } else { 0.0 })
             })
             .collect()
     }
@@ -171,8 +185,8 @@ mod tests {
 
     #[test]
     fn taylor_matrix_reproduces_cox_de_boor() {
-        for (deg, m) in [(3, 4), (4, 3), (5, 1), (2, 6)] {
-            let b = BSpline::new(deg, m);
+        for (deg, m, cont) in [(3, 4, 2), (4, 3, 3), (5, 1, 2), (2, 6, 1), (5, 4, 2), (4, 3, 1)] {
+            let b = BSpline::new(deg, m, cont);
             assert_eq!(b.knots.len(), b.n_control() + deg + 1);
             for i in 0..m {
                 let (s0, s1) = b.interval_bounds(i);
@@ -184,7 +198,7 @@ mod tests {
                         let poly: f64 = (0..=deg)
                             .map(|k| t[local * (deg + 1) + k] * (s - c).powi(k as i32))
                             .sum();
-                        let direct = basis(&b.knots, i + local, deg, s);
+                        let direct = basis(&b.knots, b.first_control(i) + local, deg, s);
                         assert!(
                             (poly - direct).abs() < 1e-12,
                             "deg {deg} m {m} i {i} c {local}: {poly} vs {direct}"

@@ -77,7 +77,7 @@ impl ParamMap {
             kinds.len() - 1
         };
         for (p, ph) in sc.phases.iter().enumerate() {
-            let spline = BSpline::new(st.degree, ph.intervals);
+            let spline = BSpline::new(st.degree, ph.intervals, st.continuity.min(st.degree - 1));
             let nc = spline.n_control();
             let joints = kinds.len();
             for (j, joint) in m.joints.iter().enumerate() {
@@ -141,7 +141,7 @@ impl ParamMap {
                 start
             });
             let force_spline = (st.forces == ForceMode::Variables)
-                .then(|| BSpline::new(st.force_degree, ph.intervals));
+                .then(|| BSpline::new(st.force_degree, ph.intervals, st.force_degree - 1));
             let forces = force_spline.as_ref().map(|fs| {
                 let start = kinds.len();
                 for point in 0..points.len() {

@@ -1,0 +1,147 @@
+//! `multicontact plan`: solve a scenario's motion, verify it densely, save the plan.
+
+use super::output::write_json;
+use super::PlanArgs;
+use crate::error::Error;
+use crate::model::Scenario;
+use crate::planner::{plan, PlanFile, PlanResult, PLAN_FORMAT};
+use crate::solver::{Iteration, Status};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::Path;
+
+pub fn run(args: &PlanArgs) -> Result<i32, Error> {
+    let base = Scenario::load(&args.scenario)?;
+    let overrides = args.overrides();
+    let sc = Scenario::from_texts(&base.file, &base.text, &base.robot_file, &base.robot_text, Some(&overrides))?;
+    let name = sc.name.clone();
+    let tty = std::io::stderr().is_terminal() && !args.out.quiet;
+    if tty {
+        eprintln!("{:>5} {:>12} {:>10} {:>9} {:>9} {:>9} {:>8}", "iter", "cost", "violation", "step", "radius", "penalty", "time");
+    }
+    let show = |it: &Iteration| {
+        if tty {
+            eprintln!(
+                "{:>5} {:>12.5e} {:>10.2e} {:>9.2e} {:>9.2e} {:>9.1e} {:>7.1}s{}",
+                it.iteration, it.cost, it.violation, it.step, it.radius, it.penalty, it.seconds, if it.accepted { "" } else { "  (rejected)" }
+            );
+        }
+        !super::interrupted()
+    };
+    let result = plan(sc, args.init, show)?;
+    let out = args.output.clone().unwrap_or_else(|| Path::new("out").join(format!("{name}.plan.json")));
+    save_plan(&result, &out)?;
+    let summary = plan_summary(&result);
+    if !args.out.quiet {
+        print_summary(&result, &out);
+    }
+    if let Some(j) = &args.out.json {
+        let mut s = summary;
+        s["plan_file"] = json!(out.display().to_string());
+        write_json(j, &s)?;
+    }
+    Ok(if result.status() == Status::Converged { 0 } else { 1 })
+}
+
+pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
+    let sc = &r.problem.sc;
+    let pf = PlanFile {
+        format: PLAN_FORMAT.into(),
+        scenario: sc.name.clone(),
+        scenario_file: sc.file.display().to_string(),
+        scenario_text: sc.text.clone(),
+        robot_file: sc.robot_ref.clone(),
+        robot_text: sc.robot_text.clone(),
+        planner: sc.planner.to_file(),
+        status: r.status().name().into(),
+        parameters: r.solve.x.clone(),
+    };
+    if r.solve.x.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Internal("the plan holds a non-finite parameter".into()));
+    }
+    if let Some(dir) = out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::Usage(format!("{}: cannot create: {e}", dir.display())))?;
+        }
+    }
+    let v = serde_json::to_value(&pf).map_err(|e| Error::Internal(e.to_string()))?;
+    write_json(out, &v)
+}
+
+pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
+    let v = &r.verification;
+    let sc = &r.problem.sc;
+    json!({
+        "scenario": sc.name,
+        "status": r.status().name(),
+        "iterations": r.solve.iterations,
+        "seconds": r.solve.seconds,
+        "cost": r.solve.cost,
+        "init": r.init,
+        "violated": r.solve.violated,
+        "settings": sc.planner,
+        "problem": {
+            "parameters": r.problem.n_params(),
+            "constraints": r.problem.rows.len(),
+            "jacobian_nonzeros": r.jacobian_nonzeros,
+        },
+        "verification": {
+            "samples_per_interval": v.samples_per_interval,
+            "max_violation": {
+                "joint_position": v.joint_position.violation,
+                "joint_velocity": v.joint_velocity.violation,
+                "torque": v.torque.violation,
+                "friction": v.friction.violation,
+                "clearance": v.clearance.violation,
+            },
+            "max_closure": {"position": v.closure_position.violation, "angle": v.closure_angle.violation},
+            "where": {
+                "joint_position": v.joint_position, "joint_velocity": v.joint_velocity, "torque": v.torque,
+                "friction": v.friction, "clearance": v.clearance,
+                "closure_position": v.closure_position, "closure_angle": v.closure_angle,
+            },
+            "balance": v.balance.violation,
+            "min_margin": v.min_margin,
+            "cost": v.cost,
+            "duration": v.duration,
+        }
+    })
+}
+
+fn print_summary(r: &PlanResult, out: &Path) {
+    let v = &r.verification;
+    let sc = &r.problem.sc;
+    println!(
+        "{}: {} after {} iterations in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
+        sc.name,
+        r.status().name(),
+        r.solve.iterations,
+        r.solve.seconds,
+        r.solve.cost,
+        v.duration
+    );
+    println!(
+        "  problem: {} parameters, {} constraints; init {:?}",
+        r.problem.n_params(),
+        r.problem.rows.len(),
+        r.init
+    );
+    println!("  dense verification ({} samples per interval), largest violation:", v.samples_per_interval);
+    for (name, w, unit) in [
+        ("joint position", &v.joint_position, "rad"),
+        ("joint velocity", &v.joint_velocity, "rad/s"),
+        ("torque", &v.torque, "N m"),
+        ("friction", &v.friction, "N"),
+        ("clearance", &v.clearance, "m"),
+        ("closure position", &v.closure_position, "m"),
+        ("closure angle", &v.closure_angle, "rad"),
+    ] {
+        let at = if w.violation > 0.0 { format!("  (phase {} interval {} t = {:.3} s, {})", w.phase, w.interval, w.t, w.what) } else { String::new() };
+        println!("    {name:<17} {:>10.2e} {unit}{at}", w.violation);
+    }
+    println!("    min friction margin {:.3}", v.min_margin);
+    if !r.solve.violated.is_empty() {
+        println!("  still violated: {}", r.solve.violated.join(", "));
+    }
+    println!("  plan written to {}", out.display());
+}
