@@ -24,10 +24,17 @@ impl PlanResult {
     }
 }
 
-pub fn plan(sc: Scenario, init: Init, progress: impl FnMut(&Iteration) -> bool) -> crate::error::Result<PlanResult> {
+pub fn plan(
+    sc: Scenario,
+    init: Init,
+    progress: impl FnMut(&Iteration) -> bool,
+) -> crate::error::Result<PlanResult> {
     let problem = Problem::new(sc)?;
     let x0 = problem.initial_guess(init);
-    let settings = Settings { max_iterations: problem.sc.planner.max_iterations, ..Default::default() };
+    let settings = Settings {
+        max_iterations: problem.sc.planner.max_iterations,
+        ..Default::default()
+    };
     let nnz = {
         let ev = problem.evaluate(&x0, true);
         ev.jacobian.len()
@@ -40,7 +47,13 @@ pub fn plan(sc: Scenario, init: Init, progress: impl FnMut(&Iteration) -> bool) 
         it.cost *= reference;
     }
     let verification = problem.verify(&solve.x, VERIFY_SAMPLES);
-    Ok(PlanResult { problem, init, solve, verification, jacobian_nonzeros: nnz })
+    Ok(PlanResult {
+        problem,
+        init,
+        solve,
+        verification,
+        jacobian_nonzeros: nnz,
+    })
 }
 
 /// Everything needed to rebuild a plan exactly: the file texts, the resolved settings
@@ -61,3 +74,48 @@ pub struct PlanFile {
 }
 
 pub const PLAN_FORMAT: &str = "multicontact-plan/1";
+
+impl PlanFile {
+    /// Reads a plan file and rebuilds its scenario exactly (from the stored texts, never
+    /// from the files on disk, which may have changed since).
+    pub fn load(path: &std::path::Path) -> crate::error::Result<(PlanFile, Scenario)> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| crate::error::Error::input(&file, "", format!("cannot read file: {e}")))?;
+        let pf: PlanFile = serde_json::from_str(&text).map_err(|e| {
+            crate::error::Error::Input(crate::error::InputError {
+                file: file.clone(),
+                location: Some((e.line(), e.column())),
+                path: String::new(),
+                message: format!("not a multicontact plan file: {e}"),
+            })
+        })?;
+        if pf.format != PLAN_FORMAT {
+            return Err(crate::error::Error::input(
+                &file,
+                "format",
+                format!("expected '{PLAN_FORMAT}', got '{}'", pf.format),
+            ));
+        }
+        if pf.parameters.iter().any(|v| !v.is_finite()) {
+            return Err(crate::error::Error::input(
+                &file,
+                "parameters",
+                "holds a non-finite number",
+            ));
+        }
+        let sc_path = std::path::PathBuf::from(&pf.scenario_file);
+        let robot_path = sc_path
+            .parent()
+            .unwrap_or_else(|| std::path::Path::new("."))
+            .join(&pf.robot_file);
+        let sc = Scenario::from_texts(
+            &sc_path,
+            &pf.scenario_text,
+            &robot_path,
+            &pf.robot_text,
+            Some(&pf.planner),
+        )?;
+        Ok((pf, sc))
+    }
+}

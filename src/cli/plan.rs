@@ -13,23 +13,42 @@ use std::path::Path;
 pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     let base = Scenario::load(&args.scenario)?;
     let overrides = args.overrides();
-    let sc = Scenario::from_texts(&base.file, &base.text, &base.robot_file, &base.robot_text, Some(&overrides))?;
+    let sc = Scenario::from_texts(
+        &base.file,
+        &base.text,
+        &base.robot_file,
+        &base.robot_text,
+        Some(&overrides),
+    )?;
     let name = sc.name.clone();
     let tty = std::io::stderr().is_terminal() && !args.out.quiet;
     if tty {
-        eprintln!("{:>5} {:>12} {:>10} {:>9} {:>9} {:>9} {:>8}", "iter", "cost", "violation", "step", "radius", "penalty", "time");
+        eprintln!(
+            "{:>5} {:>12} {:>10} {:>9} {:>9} {:>9} {:>8}",
+            "iter", "cost", "violation", "step", "radius", "penalty", "time"
+        );
     }
     let show = |it: &Iteration| {
         if tty {
             eprintln!(
                 "{:>5} {:>12.5e} {:>10.2e} {:>9.2e} {:>9.2e} {:>9.1e} {:>7.1}s{}",
-                it.iteration, it.cost, it.violation, it.step, it.radius, it.penalty, it.seconds, if it.accepted { "" } else { "  (rejected)" }
+                it.iteration,
+                it.cost,
+                it.violation,
+                it.step,
+                it.radius,
+                it.penalty,
+                it.seconds,
+                if it.accepted { "" } else { "  (rejected)" }
             );
         }
         !super::interrupted()
     };
     let result = plan(sc, args.init, show)?;
-    let out = args.output.clone().unwrap_or_else(|| Path::new("out").join(format!("{name}.plan.json")));
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{name}.plan.json")));
     save_plan(&result, &out)?;
     let summary = plan_summary(&result);
     if !args.out.quiet {
@@ -40,7 +59,11 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
         s["plan_file"] = json!(out.display().to_string());
         write_json(j, &s)?;
     }
-    Ok(if result.status() == Status::Converged { 0 } else { 1 })
+    Ok(if result.status() == Status::Converged {
+        0
+    } else {
+        1
+    })
 }
 
 pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
@@ -57,11 +80,14 @@ pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
         parameters: r.solve.x.clone(),
     };
     if r.solve.x.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Internal("the plan holds a non-finite parameter".into()));
+        return Err(Error::Internal(
+            "the plan holds a non-finite parameter".into(),
+        ));
     }
     if let Some(dir) = out.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| Error::Usage(format!("{}: cannot create: {e}", dir.display())))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Error::Usage(format!("{}: cannot create: {e}", dir.display())))?;
         }
     }
     let v = serde_json::to_value(&pf).map_err(|e| Error::Internal(e.to_string()))?;
@@ -126,7 +152,10 @@ fn print_summary(r: &PlanResult, out: &Path) {
         r.problem.rows.len(),
         r.init
     );
-    println!("  dense verification ({} samples per interval), largest violation:", v.samples_per_interval);
+    println!(
+        "  dense verification ({} samples per interval), largest violation:",
+        v.samples_per_interval
+    );
     for (name, w, unit) in [
         ("joint position", &v.joint_position, "rad"),
         ("joint velocity", &v.joint_velocity, "rad/s"),
@@ -136,7 +165,14 @@ fn print_summary(r: &PlanResult, out: &Path) {
         ("closure position", &v.closure_position, "m"),
         ("closure angle", &v.closure_angle, "rad"),
     ] {
-        let at = if w.violation > 0.0 { format!("  (phase {} interval {} t = {:.3} s, {})", w.phase, w.interval, w.t, w.what) } else { String::new() };
+        let at = if w.violation > 0.0 {
+            format!(
+                "  (phase {} interval {} t = {:.3} s, {})",
+                w.phase, w.interval, w.t, w.what
+            )
+        } else {
+            String::new()
+        };
         println!("    {name:<17} {:>10.2e} {unit}{at}", w.violation);
     }
     println!("    min friction margin {:.3}", v.min_margin);

@@ -5,7 +5,9 @@ use crate::model::posture::solve_posture;
 use crate::trajectory::params::ParamKind;
 
 /// How to start the solver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Init {
     /// The paper's: every control point zero, durations at `initial`.

@@ -275,7 +275,8 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
             for (ci, cv) in comp.iter_mut().enumerate() {
                 let mut c = [S::zero(); N];
                 for local in 0..=deg {
-                    let v = p(map.force(at.phase, k, ci, fs.first_control(at.interval) + local)) * weight;
+                    let v = p(map.force(at.phase, k, ci, fs.first_control(at.interval) + local))
+                        * weight;
                     for kk in 0..=deg.min(N - 1) {
                         c[kk] += v * tm[local * (deg + 1) + kk];
                     }

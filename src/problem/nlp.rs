@@ -9,7 +9,13 @@ impl Problem {
     /// `Σ_j (τ_max,j / 10)² · Σ T_initial` (N² m² s): the cost's unit in the solver.
     pub fn cost_reference(&self) -> f64 {
         let t: f64 = self.sc.phases.iter().map(|p| p.duration.initial).sum();
-        let tau: f64 = self.sc.model.joints.iter().map(|j| (0.1 * j.torque).powi(2)).sum();
+        let tau: f64 = self
+            .sc
+            .model
+            .joints
+            .iter()
+            .map(|j| (0.1 * j.torque).powi(2))
+            .sum();
         (tau * t).max(1e-12)
     }
 }

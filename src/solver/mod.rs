@@ -218,8 +218,16 @@ pub fn solve<N: Nlp>(
         let (qp, map) = build_qp(nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu);
         let t_solve = Instant::now();
         let sol = qp.solve();
-        if std::env::var("SQP_DEBUG").is_ok() {
-            eprintln!("  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms", qp.n, qp.b_eq.len(), qp.b_in.len(), qp.p.len(), (t_solve - t_build).as_secs_f64() * 1e3, t_solve.elapsed().as_secs_f64() * 1e3);
+        if trace() {
+            eprintln!(
+                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms",
+                qp.n,
+                qp.b_eq.len(),
+                qp.b_in.len(),
+                qp.p.len(),
+                (t_solve - t_build).as_secs_f64() * 1e3,
+                t_solve.elapsed().as_secs_f64() * 1e3
+            );
         }
         use clarabel::solver::SolverStatus as S;
         if !matches!(sol.status, S::Solved | S::AlmostSolved) {
@@ -245,7 +253,7 @@ pub fn solve<N: Nlp>(
         let pred = predicted_reduction(nlp, &cur, &qp, &sol.x, &map, mu);
         // Stationarity of the scaled KKT system at the current point.
         let stationarity = stationarity(nlp, &cur, &lam, &scale, &lo, &hi);
-        if std::env::var("SQP_DEBUG").is_ok() {
+        if trace() {
             eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} f {} lam {:?}", cur.ev.f, &lam[..lam.len().min(3)]);
         }
         let converged = viol <= st.feasibility_tol
@@ -301,8 +309,11 @@ pub fn solve<N: Nlp>(
         if accepted {
             let t_eval = Instant::now();
             let next = at(trial.x, true);
-            if std::env::var("SQP_DEBUG").is_ok() {
-                eprintln!("  eval with derivatives {:.0} ms", t_eval.elapsed().as_secs_f64() * 1e3);
+            if trace() {
+                eprintln!(
+                    "  eval with derivatives {:.0} ms",
+                    t_eval.elapsed().as_secs_f64() * 1e3
+                );
             }
             update_bfgs(nlp, &mut blocks, &cur, &next, &lam, &scale, learn_cost);
             if rho > 0.75 && step > 0.9 * radius {
@@ -327,13 +338,13 @@ pub fn solve<N: Nlp>(
             .filter(|l| *l < 0.99 * mu)
             .fold(0.0f64, f64::max);
         let _ = lam_max;
-        if lam_sat > mu / 1.5 {
-            mu = (2.0 * lam_sat).min(st.max_penalty);
+        if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
+            mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
         }
         let cur_viol = violation(nlp, &cur.gs);
         if cur_viol > st.feasibility_tol
             && slack > 0.0
-            && (pred <= 1e-6 * (1.0 + merit.abs()) || radius < 1e-6)
+            && (pred <= 1e-3 * (1.0 + merit.abs()) || radius < 1e-3)
         {
             mu = (10.0 * mu).min(st.max_penalty);
             radius = radius.max(1e-3);
@@ -491,7 +502,16 @@ fn build_qp<N: Nlp>(
     // inequalities, s⁺ and s⁻ for equalities. Every other row holds at d = 0 (which
     // the region and the bounds contain), so the QP is always feasible.
     let tol = 1e-12;
-    let elastic: Vec<bool> = rows.iter().map(|&r| if eq[r] { cur.gs[r].abs() > tol } else { cur.gs[r] > tol }).collect();
+    let elastic: Vec<bool> = rows
+        .iter()
+        .map(|&r| {
+            if eq[r] {
+                cur.gs[r].abs() > tol
+            } else {
+                cur.gs[r] > tol
+            }
+        })
+        .collect();
     let mut slot = vec![usize::MAX; m];
     let mut nv = n;
     for (k, &r) in rows.iter().enumerate() {
@@ -500,7 +520,11 @@ fn build_qp<N: Nlp>(
             nv += if eq[r] { 2 } else { 1 };
         }
     }
-    let mut qp = Qp { n: nv, q: vec![0.0; nv], ..Default::default() };
+    let mut qp = Qp {
+        n: nv,
+        q: vec![0.0; nv],
+        ..Default::default()
+    };
     qp.q[..n].copy_from_slice(&cur.ev.grad);
     for k in n..nv {
         qp.q[k] = mu;
@@ -687,3 +711,9 @@ fn update_bfgs<N: Nlp>(
 
 #[cfg(test)]
 mod tests;
+
+/// `MULTICONTACT_TRACE=1` prints each iteration's QP size, timings and KKT measures.
+fn trace() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("MULTICONTACT_TRACE").is_some())
+}

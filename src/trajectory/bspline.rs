@@ -26,7 +26,10 @@ impl BSpline {
         let multiplicity = degree - continuity;
         let mut knots = vec![0.0; degree + 1];
         for i in 1..intervals {
-            knots.extend(std::iter::repeat_n(i as f64 / intervals as f64, multiplicity));
+            knots.extend(std::iter::repeat_n(
+                i as f64 / intervals as f64,
+                multiplicity,
+            ));
         }
         knots.extend(std::iter::repeat_n(1.0, degree + 1));
         BSpline {
@@ -185,7 +188,14 @@ mod tests {
 
     #[test]
     fn taylor_matrix_reproduces_cox_de_boor() {
-        for (deg, m, cont) in [(3, 4, 2), (4, 3, 3), (5, 1, 2), (2, 6, 1), (5, 4, 2), (4, 3, 1)] {
+        for (deg, m, cont) in [
+            (3, 4, 2),
+            (4, 3, 3),
+            (5, 1, 2),
+            (2, 6, 1),
+            (5, 4, 2),
+            (4, 3, 1),
+        ] {
             let b = BSpline::new(deg, m, cont);
             assert_eq!(b.knots.len(), b.n_control() + deg + 1);
             for i in 0..m {

@@ -5,5 +5,6 @@ mod bad_input;
 mod check_cli;
 mod derivatives;
 mod physics;
+mod plan_cli;
 mod problem;
 mod util;

@@ -503,7 +503,9 @@ fn jacobians_match_central_differences() {
             };
             let (e1, em1, e2, em2) = (at(1.0), at(-1.0), at(2.0), at(-2.0));
             let (h1, hm1) = (at(0.5), at(-0.5));
-            let fd4 = |a: &[f64], b: &[f64], c2: &[f64], d: &[f64], r: usize, h: f64| (8.0 * (a[r] - b[r]) - (c2[r] - d[r])) / (12.0 * h);
+            let fd4 = |a: &[f64], b: &[f64], c2: &[f64], d: &[f64], r: usize, h: f64| {
+                (8.0 * (a[r] - b[r]) - (c2[r] - d[r])) / (12.0 * h)
+            };
             let mut col = vec![0.0; n_rows];
             for &(r, cc, v) in &ev.jacobian {
                 if cc == c {
@@ -522,7 +524,8 @@ fn jacobians_match_central_differences() {
                 // Beyond the relative tolerance, allow what the differences themselves
                 // get wrong: their change with the step and their round-off floor.
                 let floor = 2.0 * (fd - fd_h).abs() + 1e-14 * ev.values[r].abs() / h;
-                let err = ((col[r] - fd).abs() - floor).max(0.0) / (1.0 + fd.abs().max(col[r].abs()));
+                let err =
+                    ((col[r] - fd).abs() - floor).max(0.0) / (1.0 + fd.abs().max(col[r].abs()));
                 worst = worst.max(err);
                 assert!(
                     err < 1e-6,
@@ -592,11 +595,11 @@ fn rejected_alternatives_reduce_to_the_method() {
             } => p[comp.map.joint(phase, joint, control)],
             ParamKind::Duration { phase } => p[comp.map.phases[phase].duration],
             ParamKind::Force {
-                phase,
+                phase: 3,
                 point,
                 comp: c,
                 ..
-            } if phase == 3 => {
+            } => {
                 let pf = &mc.points[point];
                 (if c == 0 {
                     pf.tangential.c[0]
