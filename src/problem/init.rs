@@ -12,8 +12,11 @@ use crate::trajectory::params::ParamKind;
 pub enum Init {
     /// The paper's: every control point zero, durations at `initial`.
     Zero,
-    /// Each phase holds the static posture `check` solves for it (seeded by the previous
-    /// phase's, so neighbours are alike): every stance met, the joints within bounds.
+    /// Stop-and-go through static postures: at every phase boundary the robot rests in
+    /// the posture `check` solves for the larger of the two stance sets there (so the
+    /// arriving or leaving body is on its target), and within a phase the joints blend
+    /// smoothly from one boundary posture to the next. Every boundary condition then
+    /// holds exactly, and closure holds wherever a phase's stances are the boundaries'.
     Posture,
 }
 
@@ -30,14 +33,53 @@ impl Problem {
             seed = Some(post.q[3..].to_vec());
             postures.push(post.q);
         }
-        for (i, k) in self.map.kinds.iter().enumerate() {
-            match *k {
-                ParamKind::Joint { phase, joint, .. } => {
-                    p[i] = postures[phase][3 + joint].clamp(self.map.lower[i], self.map.upper[i]);
+        // The posture at each boundary: of the phase with more bodies in stance there
+        // (consecutive phases differ by one contact, so it holds both phases' stances).
+        let n = self.sc.phases.len();
+        let boundary: Vec<&Vec<f64>> = (0..=n)
+            .map(|k| {
+                if k == 0 {
+                    &postures[0]
+                } else if k == n {
+                    &postures[n - 1]
+                } else if self.sc.phases[k].stances.len() > self.sc.phases[k - 1].stances.len() {
+                    &postures[k]
+                } else {
+                    &postures[k - 1]
                 }
-                ParamKind::Base { phase, coord, .. } => p[i] = postures[phase][coord],
-                _ => {}
-            }
+            })
+            .collect();
+        for (i, kind) in self.map.kinds.iter().enumerate() {
+            let (phase, coord, control) = match *kind {
+                ParamKind::Joint {
+                    phase,
+                    joint,
+                    control,
+                } => (phase, 3 + joint, control),
+                ParamKind::Base {
+                    phase,
+                    coord,
+                    control,
+                } => (phase, coord, control),
+                _ => continue,
+            };
+            let sp = &self.map.phases[phase].spline;
+            // Greville abscissa of the control point, then a quintic smoothstep whose
+            // first two derivatives vanish at both ends; the first and last three control
+            // points sit exactly on the boundary postures (rest there).
+            let xi: f64 = sp.knots[control + 1..=control + sp.degree]
+                .iter()
+                .sum::<f64>()
+                / sp.degree as f64;
+            let w = if control < 3 {
+                0.0
+            } else if control + 3 >= sp.n_control() {
+                1.0
+            } else {
+                xi * xi * xi * (10.0 - 15.0 * xi + 6.0 * xi * xi)
+            };
+            let (a, b) = (boundary[phase][coord], boundary[phase + 1][coord]);
+            p[i] = (a + w * (b - a)).clamp(self.map.lower[i], self.map.upper[i]);
         }
         p
     }

@@ -156,7 +156,17 @@ struct Families<'a> {
     balance: Balance,
 }
 
-impl Families<'_> {
+impl<'a> Families<'a> {
+    fn new(clearance: &'a Clearance) -> Self {
+        Families {
+            torque: TorqueLimits,
+            friction: FrictionCone,
+            clearance,
+            closure: Closure,
+            balance: Balance,
+        }
+    }
+
     /// `(family, equality, labels, scale)` per family on `phase`.
     fn describe(
         &self,
@@ -212,13 +222,7 @@ impl Problem {
         let st = sc.planner.clone();
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
-        let fams = Families {
-            torque: TorqueLimits,
-            friction: FrictionCone,
-            clearance: &clearance,
-            closure: Closure,
-            balance: Balance,
-        };
+        let fams = Families::new(&clearance);
         let per_fn = |equality: bool| match (st.transcription, equality) {
             (Transcription::Taylor, false) => st.taylor_order + 1,
             (Transcription::Taylor, true) => st.equality_order + 1,
@@ -375,13 +379,7 @@ impl Problem {
     /// The continuous families' function values at one instant, inequalities then
     /// equalities, in row order (the values the grid transcription samples).
     pub fn functions_at(&self, p: &[f64], at: At) -> (Vec<f64>, Vec<f64>) {
-        let fams = Families {
-            torque: TorqueLimits,
-            friction: FrictionCone,
-            clearance: &self.clearance,
-            closure: Closure,
-            balance: Balance,
-        };
+        let fams = Families::new(&self.clearance);
         let mut mo = Motion::<f64, 3>::new(&self.sc);
         mo.eval(&self.sc, &self.map, at, &|i| p[i]);
         let (mut ineq, mut eq) = (Vec::new(), Vec::new());
@@ -515,13 +513,7 @@ impl Problem {
     ) {
         let sc = &self.sc;
         let st = &sc.planner;
-        let fams = Families {
-            torque: TorqueLimits,
-            friction: FrictionCone,
-            clearance: &self.clearance,
-            closure: Closure,
-            balance: Balance,
-        };
+        let fams = Families::new(&self.clearance);
         match block.kind {
             BlockKind::Interval { phase, interval } => {
                 let (s0, s1) = self.map.phases[phase].spline.interval_bounds(interval);

@@ -141,29 +141,26 @@ struct Point {
     gs: Vec<f64>,
 }
 
+/// How far row `i` (scaled value `g`) is from holding.
+fn row_violation<N: Nlp>(nlp: &N, i: usize, g: f64) -> f64 {
+    if nlp.is_equality(i) {
+        g.abs()
+    } else {
+        g.max(0.0)
+    }
+}
+
 fn violation<N: Nlp>(nlp: &N, gs: &[f64]) -> f64 {
     gs.iter()
         .enumerate()
-        .map(|(i, &g)| {
-            if nlp.is_equality(i) {
-                g.abs()
-            } else {
-                g.max(0.0)
-            }
-        })
+        .map(|(i, &g)| row_violation(nlp, i, g))
         .fold(0.0, f64::max)
 }
 
 fn penalty_sum<N: Nlp>(nlp: &N, gs: &[f64]) -> f64 {
     gs.iter()
         .enumerate()
-        .map(|(i, &g)| {
-            if nlp.is_equality(i) {
-                g.abs()
-            } else {
-                g.max(0.0)
-            }
-        })
+        .map(|(i, &g)| row_violation(nlp, i, g))
         .sum()
 }
 
@@ -316,13 +313,13 @@ pub fn solve<N: Nlp>(
                 );
             }
             update_bfgs(nlp, &mut blocks, &cur, &next, &lam, &scale, learn_cost);
-            if rho > 0.75 && step > 0.9 * radius {
+            if rho > 0.5 && step > 0.5 * radius {
                 radius = (2.0 * radius).min(st.max_radius);
             }
             cur = next;
             stalled = 0;
         } else {
-            radius *= 0.25;
+            radius *= if rho > 0.0 { 0.5 } else { 0.25 };
             stalled += 1;
         }
         lambda = lam;
