@@ -364,7 +364,10 @@ pub fn solve<N: Nlp>(
             break;
         }
         if radius < 1e-10 || stalled > 30 {
-            status = if violation(nlp, &cur.gs) > st.feasibility_tol {
+            // No step is accepted any more. Only a penalty at its ceiling makes that a
+            // verdict of infeasibility; below it, the method has failed to progress.
+            let infeasible = violation(nlp, &cur.gs) > st.feasibility_tol && mu >= st.max_penalty;
+            status = if infeasible {
                 Status::Infeasible
             } else {
                 Status::Failed

@@ -1,0 +1,50 @@
+//! `cargo run --release --example worst_rows -- PLAN.json [N]`: the N most violated rows
+//! of a saved plan (scaled by their units), for diagnosing a plan that did not converge.
+
+use multicontact::planner::PlanFile;
+use multicontact::problem::Problem;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(path) = args.get(1) else {
+        eprintln!("usage: worst_rows PLAN.json [N]");
+        std::process::exit(2);
+    };
+    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(15);
+    let (pf, sc) = match PlanFile::load(std::path::Path::new(path)) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(e.exit_code());
+        }
+    };
+    let pb = Problem::new(sc).expect("problem");
+    let ev = pb.evaluate(&pf.parameters, false);
+    let mut v: Vec<(f64, usize)> = ev
+        .values
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| {
+            let s = g / pb.rows[i].scale;
+            (
+                if pb.rows[i].equality {
+                    s.abs()
+                } else {
+                    s.max(0.0)
+                },
+                i,
+            )
+        })
+        .collect();
+    v.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (x, i) in v.iter().take(n) {
+        let r = &pb.rows[*i];
+        println!(
+            "{x:.3e}  {:<10} phase {} interval {:?}  {}",
+            r.family.name(),
+            r.phase,
+            r.interval,
+            r.label
+        );
+    }
+}
