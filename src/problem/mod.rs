@@ -223,9 +223,11 @@ impl Problem {
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
         let fams = Families::new(&clearance);
-        let per_fn = |equality: bool| match (st.transcription, equality) {
+        // Taylor equalities: coefficients 0..N_eq at the centre, and the value at the
+        // interval's end (and, on a phase's first interval, at its start).
+        let per_fn = |equality: bool, interval: usize| match (st.transcription, equality) {
             (Transcription::Taylor, false) => st.taylor_order + 1,
-            (Transcription::Taylor, true) => st.equality_order + 1,
+            (Transcription::Taylor, true) => st.equality_order + 2 + usize::from(interval == 0),
             (Transcription::Grid, _) => st.grid_points,
         };
         for (k, ph) in sc.phases.iter().enumerate() {
@@ -239,7 +241,7 @@ impl Problem {
                             continue;
                         }
                         for l in labels {
-                            for r in 0..per_fn(*eq) {
+                            for r in 0..per_fn(*eq, i) {
                                 rows.push(RowInfo {
                                     family: *fam,
                                     equality: *eq,
@@ -541,7 +543,7 @@ impl Problem {
                             );
                         }
                         for h in &m.eq_long {
-                            equality_rows(h, half, st.equality_order, out);
+                            equality_rows(h, half, st.equality_order, interval == 0, out);
                         }
                     }
                     Transcription::Grid => {

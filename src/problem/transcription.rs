@@ -13,7 +13,12 @@
 //!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
 //!   (torques there swing by 150 N m within one interval: the force distribution's
 //!   series converge slowly); this estimate missed none;
-//! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0`.
+//! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0` and, so that the residual is held
+//!   where the centre's coefficients say least, `h(+w) = Σ ĉ_k = 0` at the interval's end
+//!   (and `h(−w)` on a phase's first interval). Without the end rows the walker's closure
+//!   residuals reached 5 mm at interval ends, and at a phase boundary, where the base is
+//!   computed from the next phase's stances, they became a jump the boundary conditions
+//!   could not absorb.
 
 use crate::scalar::{Scalar, Taylor};
 
@@ -82,17 +87,29 @@ pub fn inequality_rows<S: Scalar, const N: usize>(
     }
 }
 
-/// The rows of an equality on one interval (`equality_order + 1` of them).
+/// The rows of an equality on one interval: `equality_order + 1` coefficients, the value
+/// at the end, and with `start` the value at the start.
 pub fn equality_rows<S: Scalar, const N: usize>(
     h: &Taylor<S, N>,
     half_width: f64,
     equality_order: usize,
+    start: bool,
     out: &mut Vec<S>,
 ) {
     let mut w = 1.0;
-    for k in 0..=equality_order {
-        out.push(h.c[k] * w);
+    let (mut end, mut begin) = (S::zero(), S::zero());
+    for k in 0..N {
+        let c = h.c[k] * w;
+        if k <= equality_order {
+            out.push(c);
+        }
+        end += c;
+        begin += if k % 2 == 0 { c } else { -c };
         w *= half_width;
+    }
+    out.push(end);
+    if start {
+        out.push(begin);
     }
 }
 

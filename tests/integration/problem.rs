@@ -619,3 +619,36 @@ fn rejected_alternatives_reduce_to_the_method() {
         assert!((mv.tau[j].c[0] - mc.tau[j].c[0]).abs() < 1e-9 * weight);
     }
 }
+
+/// The Taylor equality rows: coefficients at the centre, then the value at the
+/// interval's end (and at a phase's start) — against the residual evaluated there.
+#[test]
+fn equality_end_rows_are_the_residual_at_the_interval_ends() {
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&pb, 12);
+    let ev = pb.evaluate(&p, false);
+    let neq = pb.sc.planner.equality_order;
+    let mut checked = 0;
+    for b in &pb.blocks {
+        let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else { continue };
+        let eq_rows: Vec<usize> = b.rows.clone().filter(|&r| pb.rows[r].equality).collect();
+        if eq_rows.is_empty() {
+            continue;
+        }
+        let per = neq + 2 + usize::from(interval == 0);
+        assert_eq!(eq_rows.len() % per, 0);
+        let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
+        let (_, at_end) = pb.functions_at(&p, At { phase, interval, s0: s1, half: 0.0 });
+        let (_, at_start) = pb.functions_at(&p, At { phase, interval, s0, half: 0.0 });
+        for f in 0..eq_rows.len() / per {
+            let end_row = ev.values[eq_rows[f * per + neq + 1]];
+            assert!((end_row - at_end[f]).abs() < 1e-6, "phase {phase} interval {interval} fn {f}: {end_row} vs {}", at_end[f]);
+            if interval == 0 {
+                let start_row = ev.values[eq_rows[f * per + neq + 2]];
+                assert!((start_row - at_start[f]).abs() < 1e-6);
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 50, "{checked}");
+}
