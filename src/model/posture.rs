@@ -23,8 +23,6 @@ pub struct Posture {
     pub residual: f64,
     /// Largest clearance violation (m): how far a body dips below its required height.
     pub clearance_violation: f64,
-    /// Largest joint-bound violation (rad); zero by construction.
-    pub bound_violation: f64,
 }
 
 impl Posture {
@@ -302,16 +300,10 @@ impl<'a, 'b> Lm<'a, 'b> {
         let residual = r[..nc].iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let last = r.len() - 1;
         let clearance_violation = r[nc..last].iter().fold(0.0f64, |a, x| a.max(-x));
-        let bound_violation = qj
-            .iter()
-            .enumerate()
-            .map(|(j, &v)| (self.lo[j] - v).max(v - self.hi[j]).max(0.0))
-            .fold(0.0, f64::max);
         Posture {
             q: self.q.clone(),
             residual,
             clearance_violation,
-            bound_violation,
         }
     }
 }

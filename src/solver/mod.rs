@@ -246,8 +246,7 @@ pub fn solve<N: Nlp>(
                 sol.z_in[map.in_pos[k]]
             };
         }
-        let lam_max = lam.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let pred = predicted_reduction(nlp, &cur, &qp, &sol.x, &map, mu);
+        let pred = predicted_reduction(nlp, &cur, &qp, &sol.x, mu);
         // Stationarity of the scaled KKT system at the current point.
         let stationarity = stationarity(nlp, &cur, &lam, &scale, &lo, &hi);
         if trace() {
@@ -257,7 +256,6 @@ pub fn solve<N: Nlp>(
             && (pred <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10)
             && stationarity <= st.stationarity_tol;
         if converged {
-            lambda = lam;
             status = Status::Converged;
             let rec = record(it, &cur, viol, 0.0, radius, mu, merit, true, start);
             progress(&rec);
@@ -334,7 +332,6 @@ pub fn solve<N: Nlp>(
             .map(|&r| lambda[r].abs())
             .filter(|l| *l < 0.99 * mu)
             .fold(0.0f64, f64::max);
-        let _ = lam_max;
         if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
             mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
         }
@@ -382,7 +379,6 @@ pub fn solve<N: Nlp>(
             break;
         }
     }
-    let _ = lambda;
     finish(nlp, cur, status, iterations, start, history)
 }
 
@@ -615,26 +611,16 @@ fn linear_shift(cur: &Point, trial: &Point, d: &[f64], scale: &[f64]) -> Vec<f64
     g
 }
 
-fn predicted_reduction<N: Nlp>(
-    nlp: &N,
-    cur: &Point,
-    qp: &Qp,
-    x: &[f64],
-    _map: &RowMap,
-    mu: f64,
-) -> f64 {
-    // m(0) − m(d) with m the QP objective plus the penalty of the current violation.
-    let n = nlp.n();
+/// `m(0) − m(d)`: the QP objective (μ Σ slacks included) against the penalty of the
+/// current violation.
+fn predicted_reduction<N: Nlp>(nlp: &N, cur: &Point, qp: &Qp, x: &[f64], mu: f64) -> f64 {
     let mut quad = 0.0;
     for &(i, j, v) in &qp.p {
         let w = if i == j { 0.5 } else { 1.0 };
         quad += w * v * x[i] * x[j];
     }
     let lin: f64 = (0..qp.n).map(|k| qp.q[k] * x[k]).sum();
-    let model_at_d = lin + quad; // includes μ Σ slacks
-    let model_at_0 = mu * penalty_sum(nlp, &cur.gs);
-    let _ = n;
-    model_at_0 - model_at_d
+    mu * penalty_sum(nlp, &cur.gs) - (lin + quad)
 }
 
 fn stationarity<N: Nlp>(

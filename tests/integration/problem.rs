@@ -630,7 +630,9 @@ fn equality_end_rows_are_the_residual_at_the_interval_ends() {
     let neq = pb.sc.planner.equality_order;
     let mut checked = 0;
     for b in &pb.blocks {
-        let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else { continue };
+        let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
+            continue;
+        };
         let eq_rows: Vec<usize> = b.rows.clone().filter(|&r| pb.rows[r].equality).collect();
         if eq_rows.is_empty() {
             continue;
@@ -638,11 +640,31 @@ fn equality_end_rows_are_the_residual_at_the_interval_ends() {
         let per = neq + 2 + usize::from(interval == 0);
         assert_eq!(eq_rows.len() % per, 0);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
-        let (_, at_end) = pb.functions_at(&p, At { phase, interval, s0: s1, half: 0.0 });
-        let (_, at_start) = pb.functions_at(&p, At { phase, interval, s0, half: 0.0 });
+        let (_, at_end) = pb.functions_at(
+            &p,
+            At {
+                phase,
+                interval,
+                s0: s1,
+                half: 0.0,
+            },
+        );
+        let (_, at_start) = pb.functions_at(
+            &p,
+            At {
+                phase,
+                interval,
+                s0,
+                half: 0.0,
+            },
+        );
         for f in 0..eq_rows.len() / per {
             let end_row = ev.values[eq_rows[f * per + neq + 1]];
-            assert!((end_row - at_end[f]).abs() < 1e-6, "phase {phase} interval {interval} fn {f}: {end_row} vs {}", at_end[f]);
+            assert!(
+                (end_row - at_end[f]).abs() < 1e-6,
+                "phase {phase} interval {interval} fn {f}: {end_row} vs {}",
+                at_end[f]
+            );
             if interval == 0 {
                 let start_row = ev.values[eq_rows[f * per + neq + 2]];
                 assert!((start_row - at_start[f]).abs() < 1e-6);
