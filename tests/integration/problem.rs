@@ -447,6 +447,7 @@ fn grid_and_taylor_give_the_same_cost() {
 fn jacobians_match_central_differences() {
     let configs: Vec<(&str, PlannerFile)> = vec![
         ("walk", PlannerFile::default()),
+        ("cartwheel", PlannerFile::default()),
         (
             "climb",
             PlannerFile {
@@ -485,9 +486,17 @@ fn jacobians_match_central_differences() {
         let ev = pb.evaluate(&p, true);
         let n_rows = pb.rows.len();
         let mut rng = Rng::new(99);
-        let cols: Vec<usize> = (0..40)
-            .map(|_| ((rng.next() + 1.0) * 0.5 * pb.n_params() as f64) as usize % pb.n_params())
-            .collect();
+        // Every column of the default cartwheel problem; a random sample of the others.
+        let cols: Vec<usize> = if name == "cartwheel"
+            && pb.sc.planner.transcription == Transcription::Taylor
+            && pb.sc.planner.forces == multicontact::model::scenario::ForceMode::Computed
+        {
+            (0..pb.n_params()).collect()
+        } else {
+            (0..40)
+                .map(|_| ((rng.next() + 1.0) * 0.5 * pb.n_params() as f64) as usize % pb.n_params())
+                .collect()
+        };
         let mut worst: f64 = 0.0;
         for &c in &cols {
             // Rows reach 1e3-1e4 in their units and the smoothed |x| of the remainder
