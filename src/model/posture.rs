@@ -9,9 +9,6 @@ use super::workspace::Workspace;
 use crate::scalar::{Dual, Scalar};
 use nalgebra::{DMatrix, DVector};
 
-/// Surfaces concern points at most this far behind them (m): deeper points are taken
-/// to be on another side of the solid the surface bounds.
-const SURFACE_DEPTH: f64 = 0.5;
 /// Closure residual (m, rad) below which a posture counts as solved.
 pub const POSTURE_TOLERANCE: f64 = 1e-9;
 
@@ -92,7 +89,7 @@ impl Residuals<'_> {
             let w = ws.links[link].transform(p);
             for surf in &self.sc.surfaces {
                 let wf = [w[0].re(), w[1].re()];
-                out[k] = match surf.clearance(wf, SURFACE_DEPTH) {
+                out[k] = match surf.concerns(wf, 0.0).then(|| surf.height(wf)) {
                     Some(h) if h < need => {
                         let n = surf.normal();
                         w[0] * n[0] + w[1] * n[1]

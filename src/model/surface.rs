@@ -1,5 +1,11 @@
 //! Environment surfaces: segments whose outward normal is the left of from→to.
 
+/// Points behind a surface deeper than this (m) are taken to be on another side of the
+/// solid it bounds, and points past its ends by more than [`SURFACE_END_MARGIN`] (m)
+/// likewise: the surface does not concern them.
+pub const SURFACE_DEPTH: f64 = 0.5;
+pub const SURFACE_END_MARGIN: f64 = 0.1;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Surface {
     pub name: String,
@@ -55,11 +61,13 @@ impl Surface {
         let q = [self.from[0] + s * t[0], self.from[1] + s * t[1]];
         ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
     }
-    /// The height of `p` above the surface when it lies over (or under) the segment
-    /// and within `depth` behind it; `None` when the surface does not concern `p`.
-    pub fn clearance(&self, p: [f64; 2], depth: f64) -> Option<f64> {
+    /// Whether a point within `spread` (m) of `p` may be over (or under) this surface:
+    /// along it, past its ends by at most [`SURFACE_END_MARGIN`], and no deeper behind it
+    /// than [`SURFACE_DEPTH`]. Clearance constraints and checks apply only then.
+    pub fn concerns(&self, p: [f64; 2], spread: f64) -> bool {
         let s = self.along(p);
-        let h = self.height(p);
-        (s >= 0.0 && s <= self.length() && h > -depth).then_some(h)
+        s >= -SURFACE_END_MARGIN - spread
+            && s <= self.length() + SURFACE_END_MARGIN + spread
+            && self.height(p) > -SURFACE_DEPTH - spread
     }
 }

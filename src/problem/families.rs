@@ -6,7 +6,6 @@
 use super::motion::{At, Motion};
 use crate::model::kinematics::contact_frame;
 use crate::model::scenario::{BaseMode, ForceMode, Scenario};
-use crate::model::surface::Surface;
 use crate::scalar::{Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 
@@ -207,11 +206,6 @@ pub struct ClearancePoint {
     pub label: String,
 }
 
-/// Points behind a surface deeper than this (m) are taken to be on another side of the
-/// solid it bounds; points past its ends by more than `SURFACE_END_MARGIN` likewise.
-pub const SURFACE_DEPTH: f64 = 0.5;
-pub const SURFACE_END_MARGIN: f64 = 0.1;
-
 /// Bodies not in stance, and every link shape not carrying a stance body, above every
 /// surface: `need − height ≤ 0` (m) while the point is over the surface.
 pub struct Clearance {
@@ -293,19 +287,6 @@ impl Clearance {
         }
         Clearance { per_phase }
     }
-
-    /// Whether `surface` concerns a world point (by its value).
-    pub fn concerns(surface: &Surface, p: [f64; 2]) -> bool {
-        Self::concerns_range(surface, p, 0.0)
-    }
-
-    /// Whether `surface` may concern a point within `spread` (m) of `p`.
-    fn concerns_range(surface: &Surface, p: [f64; 2], spread: f64) -> bool {
-        let s = surface.along(p);
-        s >= -SURFACE_END_MARGIN - spread
-            && s <= surface.length() + SURFACE_END_MARGIN + spread
-            && surface.height(p) > -SURFACE_DEPTH - spread
-    }
 }
 
 impl Continuous for Clearance {
@@ -339,7 +320,7 @@ impl Continuous for Clearance {
                 spread += (w[0].c[k].re().abs() + w[1].c[k].re().abs()) * hk;
                 hk *= at.half;
             }
-            if c.exempt.contains(&at.interval) || !Clearance::concerns_range(surf, value, spread) {
+            if c.exempt.contains(&at.interval) || !surf.concerns(value, spread) {
                 // Not concerned here: a constant, comfortably satisfied row.
                 out.push(Taylor::cst(-1.0));
                 continue;

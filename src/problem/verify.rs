@@ -2,7 +2,6 @@
 //! sampled at many instants plus its ends; per family it reports the largest
 //! violation and where it happens, the largest closure residual and the cost.
 
-use super::families::{Clearance, SURFACE_DEPTH};
 use super::motion::{At, Motion};
 use super::Problem;
 use crate::model::scenario::ForceMode;
@@ -144,7 +143,7 @@ impl Problem {
                         let surf = &sc.surfaces[c.surface];
                         let w = mo.ws.links[c.link].transform(c.point);
                         let wv = [w[0].c[0], w[1].c[0]];
-                        if Clearance::concerns(surf, wv) && surf.height(wv) > -SURFACE_DEPTH {
+                        if surf.concerns(wv, 0.0) {
                             update(&mut v.clearance, c.need - surf.height(wv), at, t, || {
                                 c.label.clone()
                             });
