@@ -15,7 +15,6 @@ pub struct PlanResult {
     pub init: Init,
     pub solve: SolveResult,
     pub verification: Verification,
-    pub jacobian_nonzeros: usize,
 }
 
 impl PlanResult {
@@ -35,10 +34,6 @@ pub fn plan(
         max_iterations: problem.sc.planner.max_iterations,
         ..Default::default()
     };
-    let nnz = {
-        let ev = problem.evaluate(&x0, true);
-        ev.jacobian.len()
-    };
     let reference = problem.cost_reference();
     let mut solve = solver::solve(&problem, &x0, &settings, progress);
     // Back to N² m² s from the solver's scaled cost.
@@ -52,7 +47,6 @@ pub fn plan(
         init,
         solve,
         verification,
-        jacobian_nonzeros: nnz,
     })
 }
 

@@ -109,7 +109,7 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
         "problem": {
             "parameters": r.problem.n_params(),
             "constraints": r.problem.rows.len(),
-            "jacobian_nonzeros": r.jacobian_nonzeros,
+            "jacobian_nonzeros": r.solve.jacobian_nonzeros,
         },
         "verification": {
             "samples_per_interval": v.samples_per_interval,

@@ -132,6 +132,8 @@ pub struct SolveResult {
     /// Families still violated (infeasible or not converged).
     pub violated: Vec<String>,
     pub history: Vec<Iteration>,
+    /// Non-zeros of the constraint Jacobian at the final point.
+    pub jacobian_nonzeros: usize,
 }
 
 struct Point {
@@ -419,8 +421,7 @@ fn finish<N: Nlp>(
     let mut violated: Vec<String> = Vec::new();
     if status != Status::Converged {
         for (i, &g) in cur.gs.iter().enumerate() {
-            let v = if nlp.is_equality(i) { g.abs() } else { g };
-            if v > 1e-6 {
+            if row_violation(nlp, i, g) > 1e-6 {
                 let f = nlp.row_family(i);
                 if !violated.contains(&f) {
                     violated.push(f);
@@ -429,6 +430,7 @@ fn finish<N: Nlp>(
         }
     }
     SolveResult {
+        jacobian_nonzeros: cur.ev.jac.len(),
         cost: cur.ev.f,
         violation: viol,
         x: cur.x,
