@@ -6,9 +6,11 @@
 
 pub mod cli;
 pub mod error;
+pub mod metrics;
 pub mod model;
 pub mod planner;
 pub mod problem;
 pub mod scalar;
+pub mod sim;
 pub mod solver;
 pub mod trajectory;

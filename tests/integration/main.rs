@@ -7,4 +7,5 @@ mod derivatives;
 mod physics;
 mod plan_cli;
 mod problem;
+mod replay;
 mod util;

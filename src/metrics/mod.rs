@@ -1,0 +1,3 @@
+//! What a replay is judged by: per-step drift, slip and margins, and their summaries.
+
+pub mod step;

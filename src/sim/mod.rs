@@ -1,0 +1,6 @@
+//! The replay: a Rapier 2D world built from the model, the plan as a function of time,
+//! and the open-loop replay of one against the other.
+
+pub mod reference;
+pub mod replay;
+pub mod world;

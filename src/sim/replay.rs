@@ -1,0 +1,174 @@
+//! Open-loop replay of a plan: the robot starts in the plan's exact state and receives
+//! the plan's joint torques at every step, with no feedback of any kind (unless PD
+//! tracking is asked for, which is labelled as such everywhere).
+
+use super::reference::{Reference, Sample};
+use super::world::{SimContact, World, WorldSettings};
+use crate::metrics::step::{step_metrics, StanceTracker, StepMetrics};
+use crate::model::Workspace;
+
+/// Joint PD on the planned joint trajectory, on top of the planned torques.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracking {
+    pub kp: f64,
+    pub kd: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplaySettings {
+    pub world: WorldSettings,
+    /// Start from `q̇(t₀) − dt/2·q̈(t₀)`: a symplectic-Euler engine's velocities live
+    /// half a step behind its positions.
+    pub half_step_velocity: bool,
+    pub tracking: Option<Tracking>,
+    /// The whole-motion replay stops once the robot has clearly fallen: base drift past
+    /// this distance (m) or angle (rad).
+    pub fall_position: f64,
+    pub fall_angle: f64,
+}
+
+impl Default for ReplaySettings {
+    fn default() -> Self {
+        ReplaySettings {
+            world: WorldSettings::default(),
+            half_step_velocity: true,
+            tracking: None,
+            fall_position: 0.5,
+            fall_angle: 1.0,
+        }
+    }
+}
+
+/// One replay step: the state reached at `t` and everything measured there.
+#[derive(Debug, Clone)]
+pub struct Step {
+    pub t: f64,
+    pub phase: usize,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    /// The torque applied during the step that ended at `t`.
+    pub tau: Vec<f64>,
+    /// Its feedback part (zero open-loop).
+    pub feedback: Vec<f64>,
+    pub contacts: Vec<SimContact>,
+    pub metrics: StepMetrics,
+}
+
+/// One replay over `[start, end]`.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub start: f64,
+    pub end: f64,
+    pub steps: Vec<Step>,
+    /// When the robot was judged fallen (the run stopped there).
+    pub fell: Option<f64>,
+}
+
+impl Run {
+    pub fn last(&self) -> Option<&Step> {
+        self.steps.last()
+    }
+}
+
+/// Replays `[t0, t1]` from the plan's state at `t0`; stops early when `stop_on_fall`
+/// and the fall thresholds are crossed.
+pub fn replay(
+    world: &mut World,
+    reference: &mut Reference,
+    t0: f64,
+    t1: f64,
+    settings: &ReplaySettings,
+    stop_on_fall: bool,
+) -> Run {
+    let sc_model = reference.scenario().model.clone();
+    let model = &sc_model;
+    let mut ws = Workspace::<f64>::new(model);
+    let dt = settings.world.dt;
+    let first = reference.sample(t0);
+    let qd0: Vec<f64> = if settings.half_step_velocity {
+        first
+            .qd
+            .iter()
+            .zip(&first.qdd)
+            .map(|(v, a)| v - 0.5 * dt * a)
+            .collect()
+    } else {
+        first.qd.clone()
+    };
+    world.set_state(&first.q, &qd0);
+    let mut tracker = StanceTracker::new(reference.scenario(), &mut ws, &first);
+    let n = ((t1 - t0) / dt).round().max(0.0) as usize;
+    let mut run = Run {
+        start: t0,
+        end: t0,
+        steps: Vec::with_capacity(n),
+        fell: None,
+    };
+    let mut current: Sample = first;
+    let (mut q, mut qd) = (current.q.clone(), qd0);
+    for k in 0..n {
+        let mut tau = current.tau.clone();
+        let mut feedback = vec![0.0; tau.len()];
+        if let Some(pd) = settings.tracking {
+            for j in 0..tau.len() {
+                let fb =
+                    pd.kp * (current.q[3 + j] - q[3 + j]) + pd.kd * (current.qd[3 + j] - qd[3 + j]);
+                feedback[j] = fb;
+                tau[j] += fb;
+            }
+        }
+        world.set_torques(model, &tau);
+        world.step();
+        let t = t0 + (k + 1) as f64 * dt;
+        current = reference.sample(t);
+        q = world.positions();
+        qd = world.velocities();
+        let contacts = world.contacts();
+        let metrics = step_metrics(
+            reference.scenario(),
+            &mut ws,
+            &current,
+            &q,
+            &contacts,
+            &mut tracker,
+        );
+        let fallen = !q.iter().all(|x| x.is_finite())
+            || metrics.base_position > settings.fall_position
+            || metrics.base_angle > settings.fall_angle;
+        run.steps.push(Step {
+            t,
+            phase: current.phase,
+            q: q.clone(),
+            qd: qd.clone(),
+            tau,
+            feedback,
+            contacts,
+            metrics,
+        });
+        run.end = t;
+        if fallen && stop_on_fall {
+            run.fell = Some(t);
+            break;
+        }
+        if fallen && !q.iter().all(|x| x.is_finite()) {
+            break;
+        }
+    }
+    run
+}
+
+/// The windows of a segment replay: consecutive spans of `length` seconds (the last
+/// one shorter) covering `[0, duration]`.
+pub fn windows(duration: f64, length: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    if length <= 0.0 || duration <= 0.0 {
+        return out;
+    }
+    let mut t = 0.0;
+    while t < duration - 1e-9 {
+        let e = (t + length).min(duration);
+        out.push((t, e));
+        t = e;
+    }
+    out
+}

@@ -1,0 +1,468 @@
+//! The Rapier 2D world built from the same model the planner uses: every link a
+//! dynamic body with exactly the model's mass, centre of mass and inertia, the joints a
+//! reduced-coordinate multibody rooted at the base, the surfaces static, and the state
+//! read and written in the model's own coordinates (base frame pose, joint angles).
+
+use crate::model::kinematics::{contact_frame, forward_kinematics, link_pose};
+use crate::model::robot::Shape;
+use crate::model::surface::{Surface, SURFACE_DEPTH};
+use crate::model::{Model, Workspace};
+use rapier2d_f64::prelude::*;
+use std::collections::HashMap;
+
+/// Engine settings of one replay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldSettings {
+    /// Fixed step (s).
+    pub dt: f64,
+    /// Rapier's `num_solver_iterations` (its substeps).
+    pub substeps: usize,
+    /// Natural frequency (Hz) of the contacts against static surfaces: penetration under
+    /// a load scales as 1/f².
+    pub contact_frequency: f64,
+    /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
+    pub fixed_base: bool,
+}
+
+impl Default for WorldSettings {
+    fn default() -> Self {
+        WorldSettings {
+            dt: 1e-3,
+            substeps: 4,
+            contact_frequency: 60.0,
+            fixed_base: false,
+        }
+    }
+}
+
+/// Height (m) of the box through which a contact body collides: its bottom edge runs
+/// through the contact points; thin, so that only that edge can touch.
+const CONTACT_BOX_HEIGHT: f64 = 0.02;
+
+/// What a collider belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Owner {
+    /// A robot link; `body` is the contact body whose box this is.
+    Link {
+        link: usize,
+        body: Option<usize>,
+    },
+    Surface(usize),
+}
+
+/// One active contact point between the robot and a surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimContact {
+    pub link: usize,
+    /// The contact body whose box touches (`None`: another part of the link).
+    pub body: Option<usize>,
+    pub surface: usize,
+    /// World position (on the robot's collider).
+    pub position: [f64; 2],
+    /// World-frame force on the robot (impulse / dt).
+    pub force: [f64; 2],
+}
+
+pub struct World {
+    pw: PhysicsWorld,
+    settings: WorldSettings,
+    bodies: Vec<RigidBodyHandle>,
+    /// The base's Rapier frame sits at its centre of mass (Rapier's free root moves
+    /// its frame origin with the centre-of-mass velocity); other links' Rapier frames
+    /// are the model's link frames.
+    base_com: [f64; 2],
+    owners: HashMap<ColliderHandle, Owner>,
+    root: RigidBodyHandle,
+    /// Multibody link id of every joint's child (which carries the joint coordinate).
+    joint_links: Vec<usize>,
+    n_joints: usize,
+    base: usize,
+}
+
+fn v(p: [f64; 2]) -> Vector {
+    Vector::new(p[0], p[1])
+}
+
+fn rot(a: f64, p: [f64; 2]) -> [f64; 2] {
+    let (s, c) = a.sin_cos();
+    [c * p[0] - s * p[1], s * p[0] + c * p[1]]
+}
+
+impl World {
+    pub fn new(
+        model: &Model,
+        surfaces: &[Surface],
+        friction: f64,
+        settings: WorldSettings,
+    ) -> World {
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vector::new(0.0, -model.gravity);
+        let ip = &mut pw.integration_parameters;
+        ip.dt = settings.dt;
+        ip.num_solver_iterations = settings.substeps.max(1);
+        ip.static_contact_softness.natural_frequency = settings.contact_frequency;
+        // Clustering merges manifolds and recycling freezes contact anchors between full
+        // updates: both trade accuracy for speed that a 2D robot does not need.
+        ip.contact_clustering = false;
+        ip.contact_recycling = false;
+        // Rapier corrects penetration only beyond this slop (default 5 mm): far more than
+        // the drift this replay must resolve.
+        ip.normalized_allowed_linear_error = 1e-4;
+
+        let robot_groups =
+            InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
+        let surface_groups =
+            InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
+        let mut owners = HashMap::new();
+        let base_com = model.links[model.base].com;
+
+        let mut bodies = vec![RigidBodyHandle::invalid(); model.links.len()];
+        for (i, l) in model.links.iter().enumerate() {
+            let com = if i == model.base { [0.0, 0.0] } else { l.com };
+            let builder = if i == model.base && settings.fixed_base {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let rb = builder
+                .additional_mass_properties(MassProperties::new(v(com), l.mass, l.inertia))
+                .can_sleep(false)
+                .allow_fast_rotation(true)
+                .build();
+            bodies[i] = pw.bodies.insert(rb);
+        }
+        for (i, l) in model.links.iter().enumerate() {
+            let shift = if i == model.base {
+                base_com
+            } else {
+                [0.0, 0.0]
+            };
+            let local = |p: [f64; 2]| v([p[0] - shift[0], p[1] - shift[1]]);
+            let bodies_here: Vec<usize> = (0..model.contacts.len())
+                .filter(|&c| model.contacts[c].link == i)
+                .collect();
+            let mut colliders: Vec<(Collider, Option<usize>)> = Vec::new();
+            if bodies_here.is_empty() {
+                match l.shape {
+                    Some(Shape::Capsule { from, to, radius }) => colliders.push((
+                        ColliderBuilder::capsule_from_endpoints(local(from), local(to), radius)
+                            .build(),
+                        None,
+                    )),
+                    Some(Shape::Box {
+                        center,
+                        size,
+                        angle,
+                    }) => {
+                        let c = local(center);
+                        colliders.push((
+                            ColliderBuilder::cuboid(size[0] / 2.0, size[1] / 2.0)
+                                .position(Pose::new(c, angle))
+                                .build(),
+                            None,
+                        ))
+                    }
+                    None => {}
+                }
+            }
+            for &c in &bodies_here {
+                let cb = &model.contacts[c];
+                let lo = cb.points.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = cb.points.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let centre = rot(cb.frame[2], [(lo + hi) / 2.0, CONTACT_BOX_HEIGHT / 2.0]);
+                let centre = [cb.frame[0] + centre[0], cb.frame[1] + centre[1]];
+                colliders.push((
+                    ColliderBuilder::cuboid(((hi - lo) / 2.0).max(1e-3), CONTACT_BOX_HEIGHT / 2.0)
+                        .position(Pose::new(local(centre), cb.frame[2]))
+                        .build(),
+                    Some(c),
+                ));
+            }
+            for (mut col, body) in colliders {
+                col.set_density(0.0);
+                col.set_friction(friction);
+                col.set_restitution(0.0);
+                col.set_collision_groups(robot_groups);
+                let h = pw
+                    .colliders
+                    .insert_with_parent(col, bodies[i], &mut pw.bodies);
+                owners.insert(h, Owner::Link { link: i, body });
+            }
+        }
+        for (k, s) in surfaces.iter().enumerate() {
+            let n = s.normal();
+            let mid = [(s.from[0] + s.to[0]) / 2.0, (s.from[1] + s.to[1]) / 2.0];
+            let centre = [
+                mid[0] - n[0] * SURFACE_DEPTH / 2.0,
+                mid[1] - n[1] * SURFACE_DEPTH / 2.0,
+            ];
+            let rb = pw.bodies.insert(RigidBodyBuilder::fixed().build());
+            let col = ColliderBuilder::cuboid(s.length() / 2.0, SURFACE_DEPTH / 2.0)
+                .position(Pose::new(v(centre), s.angle()))
+                .friction(friction)
+                .restitution(0.0)
+                .collision_groups(surface_groups)
+                .build();
+            let h = pw.colliders.insert_with_parent(col, rb, &mut pw.bodies);
+            owners.insert(h, Owner::Surface(k));
+        }
+
+        for j in &model.joints {
+            let shift = if j.parent == model.base {
+                base_com
+            } else {
+                [0.0, 0.0]
+            };
+            let anchor = [j.origin[0] - shift[0], j.origin[1] - shift[1]];
+            let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(Pose::new(v(anchor), j.offset))
+                .local_frame2(Pose::IDENTITY)
+                .contacts_enabled(false)
+                .build();
+            pw.multibody_joints
+                .insert(bodies[j.parent], bodies[j.child], data, true)
+                .expect("a tree of revolute joints is a valid multibody");
+        }
+        let root = bodies[model.base];
+        let link_ids: Vec<usize> = bodies
+            .iter()
+            .map(|&h| pw.multibody_joints.rigid_body_link(h).map_or(0, |l| l.id))
+            .collect();
+        let joint_links = model.joints.iter().map(|j| link_ids[j.child]).collect();
+        let mut w = World {
+            pw,
+            settings,
+            bodies,
+            base_com,
+            owners,
+            root,
+            joint_links,
+            n_joints: model.n_joints(),
+            base: model.base,
+        };
+        if let Some(mb) = w.multibody_mut() {
+            // Rapier gives every multibody DoF a default damping of 0.1 (the free base
+            // rotation included): an open-loop replay must have none.
+            mb.damping_mut().fill(0.0);
+        }
+        w
+    }
+
+    pub fn settings(&self) -> WorldSettings {
+        self.settings
+    }
+
+    fn multibody_mut(&mut self) -> Option<&mut Multibody> {
+        let id = *self.pw.multibody_joints.rigid_body_link(self.root)?;
+        self.pw.multibody_joints.get_multibody_mut(id.multibody)
+    }
+
+    fn multibody(&self) -> Option<&Multibody> {
+        let id = *self.pw.multibody_joints.rigid_body_link(self.root)?;
+        self.pw.multibody_joints.get_multibody(id.multibody)
+    }
+
+    /// Generalised coordinates in the model's convention: base frame `[x, y, θ]`, then
+    /// joint angles in the file's order.
+    pub fn positions(&self) -> Vec<f64> {
+        let mut q = vec![0.0; 3 + self.n_joints];
+        let rb = &self.pw.bodies[self.root];
+        let p = rb.position();
+        let th = p.rotation.angle();
+        let c = rot(th, self.base_com);
+        q[0] = p.translation.x - c[0];
+        q[1] = p.translation.y - c[1];
+        q[2] = th;
+        if let Some(mb) = self.multibody() {
+            if !self.settings.fixed_base {
+                // The free root's angular coordinate is Rapier's unwrapped angle.
+                q[2] = mb.link(0).map_or(th, |l| l.joint().coords()[2]);
+            }
+            for (j, qj) in q[3..].iter_mut().enumerate() {
+                *qj = self.joint_link(mb, j).joint().coords()[2];
+            }
+        }
+        q
+    }
+
+    /// Generalised velocities in the model's convention (world-frame derivatives of the
+    /// base frame pose, then joint rates).
+    pub fn velocities(&self) -> Vec<f64> {
+        let mut qd = vec![0.0; 3 + self.n_joints];
+        let Some(mb) = self.multibody() else {
+            return qd;
+        };
+        let gv = mb.generalized_velocity();
+        if !self.settings.fixed_base {
+            let th = self.positions()[2];
+            let c = rot(th, self.base_com);
+            // v_origin = v_com − ω × R c
+            qd[0] = gv[0] + gv[2] * c[1];
+            qd[1] = gv[1] - gv[2] * c[0];
+            qd[2] = gv[2];
+        }
+        for j in 0..self.n_joints {
+            qd[3 + j] = gv[self.joint_link(mb, j).assembly_id()];
+        }
+        qd
+    }
+
+    fn joint_link<'a>(&self, mb: &'a Multibody, joint: usize) -> &'a MultibodyLink {
+        mb.link(self.joint_links[joint]).expect("joint link")
+    }
+
+    /// Puts the robot exactly in state `(q, qd)` (model convention), at rest otherwise.
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) {
+        let c = rot(q[2], self.base_com);
+        let target_root = [q[0] + c[0], q[1] + c[1], q[2]];
+        let n = self.n_joints;
+        let fixed = self.settings.fixed_base;
+        if fixed {
+            let pose = Pose::new(v([target_root[0], target_root[1]]), q[2]);
+            self.pw.bodies[self.root].set_position(pose, false);
+        }
+        let (assembly, disp) = {
+            let mb = self.multibody().expect("multibody");
+            let mut disp = vec![0.0; mb.ndofs()];
+            if !fixed {
+                let root = mb.link(0).expect("root").joint().coords();
+                for k in 0..3 {
+                    disp[k] = target_root[k] - root[k];
+                }
+            }
+            let mut assembly = Vec::with_capacity(n);
+            for j in 0..n {
+                let l = self.joint_link(mb, j);
+                assembly.push(l.assembly_id());
+                disp[l.assembly_id()] = q[3 + j] - l.joint().coords()[2];
+            }
+            (assembly, disp)
+        };
+        let mb = self.multibody_mut().expect("multibody");
+        mb.apply_displacements(&disp);
+        let mut gv = mb.generalized_velocity_mut();
+        gv.fill(0.0);
+        if !fixed {
+            gv[0] = qd[0] - qd[2] * c[1];
+            gv[1] = qd[1] + qd[2] * c[0];
+            gv[2] = qd[2];
+        }
+        for j in 0..n {
+            gv[assembly[j]] = qd[3 + j];
+        }
+        let (mbs, bodies) = (&mut self.pw.multibody_joints, &mut self.pw.bodies);
+        let id = *mbs.rigid_body_link(self.root).expect("root link");
+        let mb = mbs.get_multibody_mut(id.multibody).expect("multibody");
+        mb.forward_kinematics(bodies, fixed);
+        mb.update_rigid_bodies(bodies, true);
+        for &h in &self.bodies {
+            let rb = &mut bodies[h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+    }
+
+    /// World pose `[x, y, θ]` of every link frame as Rapier has it (model convention:
+    /// a link frame's origin is its parent joint).
+    pub fn link_frames(&self) -> Vec<[f64; 3]> {
+        self.bodies
+            .iter()
+            .enumerate()
+            .map(|(i, &h)| {
+                let p = self.pw.bodies[h].position();
+                let th = p.rotation.angle();
+                let c = if i == self.base {
+                    rot(th, self.base_com)
+                } else {
+                    [0.0, 0.0]
+                };
+                [p.translation.x - c[0], p.translation.y - c[1], th]
+            })
+            .collect()
+    }
+
+    /// Sets the joint torques for the next step: equal and opposite on parent and child.
+    pub fn set_torques(&mut self, model: &Model, tau: &[f64]) {
+        for &h in &self.bodies {
+            self.pw.bodies[h].reset_torques(false);
+        }
+        for (j, joint) in model.joints.iter().enumerate() {
+            self.pw.bodies[self.bodies[joint.child]].add_torque(tau[j], false);
+            self.pw.bodies[self.bodies[joint.parent]].add_torque(-tau[j], false);
+        }
+    }
+
+    pub fn step(&mut self) {
+        self.pw.step();
+    }
+
+    /// Every active contact point between the robot and a surface, with its force.
+    pub fn contacts(&self) -> Vec<SimContact> {
+        let mut out = Vec::new();
+        let dt = self.settings.dt;
+        for pair in self.pw.narrow_phase.contact_pairs() {
+            let (o1, o2) = match (
+                self.owners.get(&pair.collider1),
+                self.owners.get(&pair.collider2),
+            ) {
+                (Some(a), Some(b)) => (*a, *b),
+                _ => continue,
+            };
+            let (robot_first, link, body, surface) = match (o1, o2) {
+                (Owner::Link { link, body }, Owner::Surface(s)) => (true, link, body, s),
+                (Owner::Surface(s), Owner::Link { link, body }) => (false, link, body, s),
+                _ => continue,
+            };
+            let robot_collider = if robot_first {
+                pair.collider1
+            } else {
+                pair.collider2
+            };
+            let pose = *self.pw.colliders[robot_collider].position();
+            for m in pair.manifolds() {
+                // Rapier pushes collider 1 along −n and its tangent impulse acts along
+                // perp(−n) = (n_y, −n_x).
+                let n = m.data.normal;
+                let (dir, tan) = ([-n.x, -n.y], [n.y, -n.x]);
+                for p in &m.points {
+                    let (jn, jt) = (p.data.impulse, p.data.tangent_impulse[0]);
+                    if jn <= 0.0 && jt == 0.0 {
+                        continue;
+                    }
+                    let f1 = [
+                        (dir[0] * jn + tan[0] * jt) / dt,
+                        (dir[1] * jn + tan[1] * jt) / dt,
+                    ];
+                    let (local, force) = if robot_first {
+                        (p.local_p1, f1)
+                    } else {
+                        (p.local_p2, [-f1[0], -f1[1]])
+                    };
+                    let w = pose.transform_point(local);
+                    out.push(SimContact {
+                        link,
+                        body,
+                        surface,
+                        position: [w.x, w.y],
+                        force,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// World poses of every link and contact frame for a configuration: what the drift
+/// and slip metrics compare.
+pub fn contact_frames(model: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<[f64; 3]> {
+    forward_kinematics(model, ws, q);
+    (0..model.contacts.len())
+        .map(|c| contact_frame(model, ws, c))
+        .collect()
+}
+
+pub fn link_poses(model: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<[f64; 3]> {
+    forward_kinematics(model, ws, q);
+    (0..model.links.len()).map(|l| link_pose(ws, l)).collect()
+}

@@ -1,0 +1,192 @@
+//! The Rapier world against the model: state round trips, free flight against the
+//! model's own RK4, and one step of joint dynamics against `M⁻¹(Γ − h)`.
+
+use crate::util::{robot, Rng};
+use multicontact::model::dynamics::{forward_dynamics, mass_matrix, momentum, rnea};
+use multicontact::model::kinematics::{forward_kinematics, forward_velocities, link_pose};
+use multicontact::model::{Model, Workspace};
+use multicontact::sim::world::{World, WorldSettings};
+
+fn world(m: &Model, settings: WorldSettings) -> World {
+    World::new(m, &[], 1.0, settings)
+}
+
+fn random_state(m: &Model, rng: &mut Rng, speed: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut q = rng.vec(m.dof(), 0.8);
+    q[0] += 0.3;
+    q[1] += 1.0;
+    (q, rng.vec(m.dof(), speed))
+}
+
+#[test]
+fn state_round_trips_through_rapier() {
+    for name in ["walker", "climber"] {
+        let m = robot(name);
+        let mut w = world(&m, WorldSettings::default());
+        let mut ws = Workspace::new(&m);
+        let mut rng = Rng::new(3);
+        for _ in 0..5 {
+            let (q, qd) = random_state(&m, &mut rng, 2.0);
+            w.set_state(&q, &qd);
+            let (q2, qd2) = (w.positions(), w.velocities());
+            for i in 0..m.dof() {
+                assert!(
+                    (q[i] - q2[i]).abs() < 1e-12,
+                    "{name} q[{i}]: {} vs {}",
+                    q[i],
+                    q2[i]
+                );
+                assert!(
+                    (qd[i] - qd2[i]).abs() < 1e-12,
+                    "{name} qd[{i}]: {} vs {}",
+                    qd[i],
+                    qd2[i]
+                );
+            }
+            forward_kinematics(&m, &mut ws, &q);
+            for (l, f) in w.link_frames().iter().enumerate() {
+                let p = link_pose(&ws, l);
+                let da = (p[2] - f[2]).rem_euclid(std::f64::consts::TAU);
+                let da = da.min(std::f64::consts::TAU - da);
+                assert!(
+                    (p[0] - f[0]).hypot(p[1] - f[1]) < 1e-12 && da < 1e-12,
+                    "{name} link {l}"
+                );
+            }
+        }
+    }
+}
+
+fn rk4(m: &Model, q: &[f64], qd: &[f64], dt: f64, steps: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut ws = Workspace::new(m);
+    let tau = vec![0.0; m.dof()];
+    let (mut q, mut v) = (q.to_vec(), qd.to_vec());
+    let add = |a: &[f64], b: &[f64], h: f64| -> Vec<f64> {
+        a.iter().zip(b).map(|(x, y)| x + h * y).collect()
+    };
+    for _ in 0..steps {
+        let a1 = forward_dynamics(m, &mut ws, &q, &v, &tau);
+        let (q2, v2) = (add(&q, &v, dt / 2.0), add(&v, &a1, dt / 2.0));
+        let a2 = forward_dynamics(m, &mut ws, &q2, &v2, &tau);
+        let (q3, v3) = (add(&q, &v2, dt / 2.0), add(&v, &a2, dt / 2.0));
+        let a3 = forward_dynamics(m, &mut ws, &q3, &v3, &tau);
+        let (q4, v4) = (add(&q, &v3, dt), add(&v, &a3, dt));
+        let a4 = forward_dynamics(m, &mut ws, &q4, &v4, &tau);
+        for i in 0..q.len() {
+            q[i] += dt / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            v[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+        }
+    }
+    (q, v)
+}
+
+fn momentum_of(m: &Model, q: &[f64], qd: &[f64]) -> [f64; 3] {
+    let mut ws = Workspace::new(m);
+    forward_kinematics(m, &mut ws, q);
+    forward_velocities(m, &mut ws, qd);
+    let (p, l) = momentum(m, &ws);
+    // `momentum` is about the base origin, which moves: shift to the world origin.
+    [p[0], p[1], l + q[0] * p[1] - q[1] * p[0]]
+}
+
+/// Free flight without gravity or torque, Rapier (1 ms, 4 substeps) against RK4 at
+/// 0.1 ms: the engine is first order, so its error after T = 0.5 s scales as dt.
+fn free_flight_error(dt: f64) -> (f64, f64) {
+    let m = robot("climber").with_gravity(0.0);
+    let mut rng = Rng::new(11);
+    let (q0, qd0) = random_state(&m, &mut rng, 1.0);
+    let settings = WorldSettings {
+        dt,
+        ..Default::default()
+    };
+    let mut w = world(&m, settings);
+    w.set_state(&q0, &qd0);
+    let steps = (0.5 / dt).round() as usize;
+    for _ in 0..steps {
+        w.set_torques(&m, &vec![0.0; m.n_joints()]);
+        w.step();
+    }
+    let (q, qd) = (w.positions(), w.velocities());
+    let (qr, _) = rk4(&m, &q0, &qd0, 1e-4, 5000);
+    let err = q
+        .iter()
+        .zip(&qr)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    let (p0, p1) = (momentum_of(&m, &q0, &qd0), momentum_of(&m, &q, &qd));
+    let dp = (0..3).fold(0.0f64, |a, k| {
+        a.max((p1[k] - p0[k]).abs() / p0[k].abs().max(1.0))
+    });
+    (err, dp)
+}
+
+#[test]
+fn free_flight_matches_rk4_to_first_order_and_conserves_momentum() {
+    let (e1, p1) = free_flight_error(1e-3);
+    let (e2, p2) = free_flight_error(5e-4);
+    eprintln!("free flight: coordinate error {e1:.3e} / {e2:.3e}, momentum {p1:.3e} / {p2:.3e} (1 ms / 0.5 ms)");
+    // Rapier's multibody step is first order: its error after T must be of order
+    // dt·T·|q̈| (|q̈| ~ 1 rad/s² here, so 5e-4 at 1 ms) and halve with dt. A wrong mass,
+    // inertia, frame or a leftover damping gives an error that does not shrink with dt.
+    assert!(e1 < 5e-4, "coordinate error {e1} at 1 ms");
+    assert!(
+        (e1 / e2 - 2.0).abs() < 0.3,
+        "coordinate error ratio {}",
+        e1 / e2
+    );
+    // Momentum is conserved to the same order (relative change 1e-4 at most, halving).
+    assert!(p1 < 1e-4, "momentum change {p1} at 1 ms");
+    assert!(
+        (p1 / p2 - 2.0).abs() < 0.3,
+        "momentum change ratio {}",
+        p1 / p2
+    );
+}
+
+#[test]
+fn one_step_of_a_torque_pulse_matches_the_model() {
+    let m = robot("walker");
+    let n = m.n_joints();
+    // One solver pass: with substeps, the later ones already see the velocity the first
+    // gave (Coriolis terms of order (a·dt)², 1e-4 of a here).
+    let settings = WorldSettings {
+        dt: 1e-3,
+        substeps: 1,
+        fixed_base: true,
+        ..Default::default()
+    };
+    let mut rng = Rng::new(5);
+    for joint in 0..n {
+        let mut w = world(&m, settings);
+        let (q, _) = random_state(&m, &mut rng, 0.0);
+        let qd = vec![0.0; m.dof()];
+        w.set_state(&q, &qd);
+        let mut tau = vec![0.0; n];
+        tau[joint] = 40.0;
+        w.set_torques(&m, &tau);
+        w.step();
+        let acc: Vec<f64> = w.velocities()[3..]
+            .iter()
+            .map(|v| v / settings.dt)
+            .collect();
+        // Fixed base: the joint block of M and of h.
+        let mut ws = Workspace::new(&m);
+        let dof = m.dof();
+        let mut h = vec![0.0; dof];
+        rnea(&m, &mut ws, &q, &qd, &vec![0.0; dof], &mut h);
+        let mut mm = vec![0.0; dof * dof];
+        mass_matrix(&m, &mut ws, &q, &mut mm);
+        let mj = nalgebra::DMatrix::from_fn(n, n, |r, c| mm[(3 + r) * dof + 3 + c]);
+        let rhs = nalgebra::DVector::from_fn(n, |r, _| tau[r] - h[3 + r]);
+        let expect = mj.cholesky().unwrap().solve(&rhs);
+        let scale = expect.amax();
+        for r in 0..n {
+            let err = (acc[r] - expect[r]).abs();
+            assert!(
+                err < 1e-6 * scale,
+                "pulse on {joint}: joint {r} {} vs {}",
+                acc[r],
+                expect[r]
+            );
+        }
+    }
+}
