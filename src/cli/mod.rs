@@ -3,6 +3,9 @@
 mod check;
 mod output;
 pub mod plan;
+mod replay_report;
+mod simulate;
+mod validate;
 
 use crate::error::Error;
 use clap::{Parser, Subcommand};
@@ -39,6 +42,183 @@ pub enum Command {
     /// Flags override the scenario's [planner] fields. Exits 1 when the planner does not
     /// converge (the plan is still written).
     Plan(PlanArgs),
+    /// Replay a saved plan open-loop in Rapier 2D and measure drift, slip and margins.
+    ///
+    /// The robot starts in the plan's exact state and receives the plan's joint torques
+    /// at every step, with no feedback (unless --tracking pd). Replays the whole motion
+    /// (time to divergence, fitted growth rate, against the model's linearised rate),
+    /// then windows of --segment seconds and every phase, each restarted from the plan's
+    /// exact state (the plan's consistency with physics).
+    Simulate(SimulateArgs),
+    /// Plan, replay and judge each scenario against validation/thresholds.toml.
+    ///
+    /// Exits 0 when every scenario's plan converged and every threshold is met, 1 when
+    /// one is not (all scenarios are still run and reported), 2 on bad input.
+    Validate(ValidateArgs),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrackingMode {
+    /// Planned torques plus joint PD on the planned joint trajectory
+    Pd,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StartVelocity {
+    /// q̇(t₀) − dt/2·q̈(t₀): where a symplectic-Euler engine's velocity lives
+    HalfStep,
+    /// q̇(t₀) as planned
+    Exact,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReplayArgs {
+    /// Fixed step (s)
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Rapier solver iterations per step (num_solver_iterations)
+    #[arg(long, default_value_t = 4)]
+    pub substeps: usize,
+    /// Natural frequency (Hz) of contacts with the surfaces (penetration ∝ 1/f²;
+    /// Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s)
+    #[arg(long, default_value_t = 1000.0)]
+    pub contact_frequency: f64,
+    /// Window length (s) of the segment replays
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
+    pub segment: f64,
+    /// Skip the per-phase segment replays
+    #[arg(long)]
+    pub no_phases: bool,
+    /// Base drift (m) at which the whole-motion replay counts as diverged
+    #[arg(long, default_value_t = 0.05)]
+    pub divergence_position: f64,
+    /// Base angle drift (rad) at which the whole-motion replay counts as diverged
+    #[arg(long, default_value_t = 0.2)]
+    pub divergence_angle: f64,
+    /// Initial velocity of every replay
+    #[arg(long, value_enum, default_value = "half-step")]
+    pub start_velocity: StartVelocity,
+    /// Add feedback (never the default; reported as such)
+    #[arg(long, value_enum)]
+    pub tracking: Option<TrackingMode>,
+    /// PD stiffness (N m/rad) with --tracking pd
+    #[arg(long, default_value_t = 200.0)]
+    pub kp: f64,
+    /// PD damping (N m s/rad) with --tracking pd
+    #[arg(long, default_value_t = 10.0)]
+    pub kd: f64,
+}
+
+impl ReplayArgs {
+    pub fn plan(&self) -> Result<crate::sim::replays::ReplayPlan, Error> {
+        let positive = |name: &str, v: f64| -> Result<(), Error> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::Usage(format!(
+                    "--{name} must be a positive number, got {v}"
+                )))
+            }
+        };
+        positive("dt", self.dt)?;
+        positive("contact-frequency", self.contact_frequency)?;
+        positive("segment", self.segment)?;
+        positive("divergence-position", self.divergence_position)?;
+        positive("divergence-angle", self.divergence_angle)?;
+        if self.dt > 0.05 {
+            return Err(Error::Usage(format!(
+                "--dt {} is too coarse for a replay (at most 0.05 s)",
+                self.dt
+            )));
+        }
+        if self.substeps == 0 {
+            return Err(Error::Usage("--substeps must be at least 1".into()));
+        }
+        if !(self.kp.is_finite() && self.kd.is_finite() && self.kp >= 0.0 && self.kd >= 0.0) {
+            return Err(Error::Usage(
+                "--kp and --kd must be non-negative numbers".into(),
+            ));
+        }
+        use crate::sim::replay::{ReplaySettings, Tracking};
+        use crate::sim::world::WorldSettings;
+        Ok(crate::sim::replays::ReplayPlan {
+            settings: ReplaySettings {
+                world: WorldSettings {
+                    dt: self.dt,
+                    substeps: self.substeps,
+                    contact_frequency: self.contact_frequency,
+                    fixed_base: false,
+                },
+                half_step_velocity: self.start_velocity == StartVelocity::HalfStep,
+                tracking: self.tracking.map(|_| Tracking {
+                    kp: self.kp,
+                    kd: self.kd,
+                }),
+                ..Default::default()
+            },
+            segment: self.segment,
+            divergence: crate::metrics::summary::Divergence {
+                position: self.divergence_position,
+                angle: self.divergence_angle,
+            },
+            phases: !self.no_phases,
+        })
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// A plan written by `plan` or `validate`
+    #[arg(value_name = "PLAN")]
+    pub plan: PathBuf,
+    #[command(flatten)]
+    pub replay: ReplayArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ValidateArgs {
+    /// Scenario files (TOML)
+    #[arg(required = true, value_name = "SCENARIO")]
+    pub scenarios: Vec<PathBuf>,
+    /// Directory for the plans (one per scenario)
+    #[arg(short, long, value_name = "DIR", default_value = "out")]
+    pub output: PathBuf,
+    /// Thresholds file
+    #[arg(
+        long,
+        value_name = "FILE",
+        default_value = "validation/thresholds.toml"
+    )]
+    pub thresholds: PathBuf,
+    /// Write JUnit XML (one test case per scenario and metric) to FILE
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Initial guess of the planner
+    #[arg(long, value_enum, default_value = "posture")]
+    pub init: crate::problem::init::Init,
+    /// Override the scenarios' planner iteration limit
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
+    #[command(flatten)]
+    pub replay: ReplayArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+/// A progress line on stderr (terminal only) for the replays.
+pub(crate) fn progress_line(quiet: bool) -> impl FnMut(&str, usize, usize) {
+    use std::io::IsTerminal;
+    let tty = !quiet && std::io::stderr().is_terminal();
+    move |what: &str, done: usize, total: usize| {
+        if tty {
+            eprint!("\r  replay {done}/{total} ({what})\x1b[K");
+            if done == total {
+                eprintln!();
+            }
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -124,6 +304,8 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
     match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Plan(args) => plan::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Validate(args) => validate::run(&args),
     }
 }
 

@@ -3,4 +3,5 @@
 
 pub mod reference;
 pub mod replay;
+pub mod replays;
 pub mod world;

@@ -29,7 +29,7 @@ impl Default for WorldSettings {
         WorldSettings {
             dt: 1e-3,
             substeps: 4,
-            contact_frequency: 60.0,
+            contact_frequency: 1000.0,
             fixed_base: false,
         }
     }

@@ -434,3 +434,86 @@ fn missing_scenario_file_and_usage_errors() {
     let (code, _, _) = run(&["frobnicate"], &d);
     assert_eq!(code, 2, "unknown command is a usage error");
 }
+
+const GOOD_THRESHOLDS: &str = "[default]\nsegment_base_position_drift = 0.001\nsegment_base_angle_drift = 0.002\n\
+segment_joint_drift = 0.005\nslip = 0.0005\nseparation = 0.001\nmin_simulated_margin = 0.0\ntime_to_divergence = 0.2\n";
+
+/// `validate` with a thresholds file: exit 2 and one line naming the file and field,
+/// before any planning starts.
+fn expect_thresholds_error(test: &str, text: &str, needles: &[&str]) {
+    let dir = temp_dir(test);
+    let path = dir.join("thresholds.toml");
+    std::fs::write(&path, text).unwrap();
+    let walk = repo().join("scenarios/walk.toml");
+    let (code, _out, err) = run(
+        &[
+            "validate",
+            walk.to_str().unwrap(),
+            "--thresholds",
+            path.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert_eq!(code, 2, "exit code, stderr: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains("thresholds.toml"), "names the file: {err}");
+    for n in needles {
+        assert!(err.contains(n), "mentions '{n}': {err}");
+    }
+}
+
+#[test]
+fn thresholds_with_an_unknown_metric() {
+    let text = GOOD_THRESHOLDS.replace("slip =", "slipp =");
+    expect_thresholds_error(
+        "th-unknown",
+        &text,
+        &["default.slipp", "unknown metric", "slip"],
+    );
+}
+
+#[test]
+fn thresholds_missing_a_default_value() {
+    let text = GOOD_THRESHOLDS.replace("separation = 0.001\n", "");
+    expect_thresholds_error("th-missing", &text, &["default.separation", "missing"]);
+}
+
+#[test]
+fn thresholds_with_a_non_numeric_value() {
+    let text = format!("{GOOD_THRESHOLDS}[walk]\nslip = \"small\"\n");
+    expect_thresholds_error(
+        "th-string",
+        &text,
+        &["walk.slip", "expected a number", "string"],
+    );
+}
+
+#[test]
+fn thresholds_that_are_not_toml() {
+    expect_thresholds_error("th-syntax", "[default\nslip = ", &["not valid TOML"]);
+}
+
+#[test]
+fn simulate_rejects_a_file_that_is_not_a_plan() {
+    let dir = temp_dir("not-a-plan");
+    let path = dir.join("x.plan.json");
+    std::fs::write(&path, "{\"hello\": 1}").unwrap();
+    let (code, _out, err) = run(&["simulate", path.to_str().unwrap()], &dir);
+    assert_eq!(code, 2, "stderr: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("x.plan.json") && err.contains("not a multicontact plan"),
+        "{err}"
+    );
+}
+
+#[test]
+fn simulate_rejects_bad_replay_settings() {
+    let dir = temp_dir("bad-dt");
+    let path = dir.join("x.plan.json");
+    std::fs::write(&path, "{}").unwrap();
+    let (code, _out, err) = run(&["simulate", path.to_str().unwrap(), "--dt", "-1"], &dir);
+    assert_eq!(code, 2, "stderr: {err}");
+}

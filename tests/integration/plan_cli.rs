@@ -85,3 +85,116 @@ fn a_plan_that_does_not_converge_exits_one_and_is_still_written() {
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("bad.json"), "{e}");
 }
+
+#[test]
+fn simulate_replays_a_saved_plan_and_validate_judges_it() {
+    let dir = temp_dir("simulate");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let thresholds = dir.join("thresholds.toml");
+    // Generous limits except one that must fail: a motion of 0.5 s cannot survive 10 s.
+    std::fs::write(
+        &thresholds,
+        "[default]\nsegment_base_position_drift = 0.01\nsegment_base_angle_drift = 0.01\n\
+         segment_joint_drift = 0.1\nslip = 0.01\nseparation = 0.01\nmin_simulated_margin = 0.0\n\
+         time_to_divergence = 0.1\n[balance]\ntime_to_divergence = 10\n",
+    )
+    .unwrap();
+    let junit = dir.join("report.xml");
+    let (code, stdout, err) = run(
+        &[
+            "validate",
+            fixture.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--thresholds",
+            thresholds.to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 1, "a broken threshold exits 1; stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON summary");
+    assert_eq!(v["verdict"], "fail");
+    let s = &v["scenarios"][0];
+    assert_eq!(s["plan"]["status"], "converged");
+    assert_eq!(s["failed"], serde_json::json!(["time_to_divergence"]));
+    for key in [
+        "segment_base_position_drift",
+        "segment_base_angle_drift",
+        "segment_joint_drift",
+        "base_position_drift",
+        "base_angle_drift",
+        "joint_drift",
+        "time_to_divergence",
+        "growth_rate",
+        "slip",
+        "separation",
+        "min_planned_margin",
+        "min_simulated_margin",
+    ] {
+        assert!(
+            s["metrics"][key].is_number(),
+            "metrics.{key}: {}",
+            s["metrics"]
+        );
+    }
+    assert!(
+        s["metrics"]["segment_base_position_drift"]
+            .as_f64()
+            .unwrap()
+            < 1e-3
+    );
+    assert_eq!(s["thresholds"]["time_to_divergence"], 10.0);
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testcase ").count(), 8, "{xml}");
+    assert_eq!(xml.matches("<failure ").count(), 1, "{xml}");
+    assert!(
+        xml.contains("name=\"time_to_divergence\"><failure"),
+        "{xml}"
+    );
+
+    // The plan validate wrote replays the same through `simulate`.
+    let plan = dir.join("balance.plan.json");
+    let (code, stdout, err) = run(
+        &["simulate", plan.to_str().unwrap(), "--json", "-", "--quiet"],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let w: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(
+        w["metrics"], s["metrics"],
+        "simulate and validate replay identically"
+    );
+    assert_eq!(w["replay"]["mode"], "open_loop");
+
+    // PD tracking is labelled and reports its effort.
+    let (code, stdout, _) = run(
+        &[
+            "simulate",
+            plan.to_str().unwrap(),
+            "--tracking",
+            "pd",
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0);
+    let t: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(t["replay"]["mode"], "pd_tracking");
+    let ratio = t["metrics"]["feedback_ratio"].as_f64().unwrap();
+    assert!(
+        ratio > 0.0 && ratio < 0.5,
+        "a consistent plan needs little feedback: {ratio}"
+    );
+    assert!(
+        t["metrics"]["base_position_drift"].as_f64().unwrap()
+            < w["metrics"]["base_position_drift"].as_f64().unwrap(),
+        "tracking drifts less than open loop"
+    );
+}

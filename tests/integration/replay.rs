@@ -190,3 +190,59 @@ fn one_step_of_a_torque_pulse_matches_the_model() {
         }
     }
 }
+
+/// The walker standing still on its left foot: the initial guess of the balance fixture
+/// is a constant static posture holding itself with the statics' torques, a plan built
+/// by hand (no solver).
+fn standing_plan() -> multicontact::problem::Problem {
+    let sc = multicontact::model::Scenario::load(
+        &crate::util::repo().join("tests/fixtures/balance.toml"),
+    )
+    .unwrap();
+    multicontact::problem::Problem::new(sc).unwrap()
+}
+
+#[test]
+fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
+    use multicontact::problem::init::Init;
+    use multicontact::sim::replays::{run_replays, ReplayPlan};
+    let problem = standing_plan();
+    let p = problem.initial_guess(Init::Posture);
+    let r = run_replays(&problem, &p, &ReplayPlan::default(), |_, _, _| {});
+    let (dp, da, dj) = r.segment_drift();
+    let slip = r.windows.iter().fold(0.0f64, |a, s| a.max(s.contacts.slip));
+    let margin = r
+        .windows
+        .iter()
+        .fold(1.0f64, |a, s| a.min(s.contacts.min_simulated_margin));
+    let lambda = r.whole.growth.expect("a growth fit").rate;
+    let model = r.linearised[0].rate;
+    eprintln!(
+        "standing: segment drift {dp:.2e} m {da:.2e} rad joints {dj:.2e} rad, slip {slip:.2e} m, \
+         margin {margin:.3}, λ fit {lambda:.2} vs linearised {model:.2} 1/s, diverged at {:?}",
+        r.whole.time_to_divergence
+    );
+    // The plan is exact statics, so what drifts is the engine's first error (the
+    // contact solve of a fresh world without warm start, and a 1 kHz contact's
+    // compliance, g/ω² ≈ 2.5e-7 m) amplified by the unstable mode over 0.2 s
+    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 1.0e-4 m, 1.5e-4 rad, 2.3e-3 rad joints,
+    // 4e-7 m slip. The bounds allow twice that; Rapier's default contact softness
+    // (60 Hz: 7e-4 m and 5e-4 m of slip) or a leftover joint damping break them.
+    assert!(dp < 2e-4, "segment base drift {dp} m");
+    assert!(da < 3e-4, "segment base angle drift {da} rad");
+    assert!(dj < 5e-3, "segment joint drift {dj} rad");
+    assert!(slip < 1e-5, "slip {slip} m");
+    assert!(
+        margin > 0.9,
+        "a pure normal force stays inside the cone: {margin}"
+    );
+    // Open-loop divergence is the model's own instability, not an engine artefact.
+    assert!(
+        r.whole.time_to_divergence.is_some(),
+        "an unstable posture must diverge"
+    );
+    assert!(
+        (lambda - model).abs() < 0.2 * model,
+        "λ {lambda} vs linearised {model}"
+    );
+}

@@ -1,0 +1,153 @@
+//! How a set of replays is reported: the JSON keys of DESIGN.md and the table on stdout.
+
+use crate::metrics::thresholds::{Judgement, Metric};
+use crate::sim::replays::Replays;
+use serde_json::{json, Value};
+
+/// A non-finite number has no place in a summary: report it as an internal error at
+/// its source rather than let serde_json write `null`.
+fn num(x: f64) -> Value {
+    debug_assert!(x.is_finite(), "non-finite metric");
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+pub fn metrics_json(r: &Replays) -> Value {
+    let w = &r.whole;
+    let mut m = serde_json::Map::new();
+    for metric in Metric::ALL {
+        m.insert(metric.name().into(), num(metric.value(r)));
+    }
+    let min_planned = r
+        .windows
+        .iter()
+        .fold(1.0f64, |a, s| a.min(s.contacts.min_planned_margin));
+    m.insert("base_position_drift".into(), num(w.base_position));
+    m.insert("base_angle_drift".into(), num(w.base_angle));
+    m.insert("joint_drift".into(), num(w.joint));
+    m.insert("diverged".into(), json!(w.time_to_divergence.is_some()));
+    m.insert(
+        "growth_rate".into(),
+        w.growth.map_or(Value::Null, |g| num(g.rate)),
+    );
+    m.insert("min_planned_margin".into(), num(min_planned));
+    let lin = r
+        .linearised
+        .iter()
+        .map(|l| l.rate)
+        .fold(f64::NEG_INFINITY, f64::max);
+    m.insert(
+        "linearised_rate".into(),
+        if lin.is_finite() {
+            num(lin)
+        } else {
+            Value::Null
+        },
+    );
+    m.insert(
+        "unplanned_contact_steps".into(),
+        json!(r
+            .windows
+            .iter()
+            .map(|s| s.contacts.unplanned_steps)
+            .sum::<usize>()),
+    );
+    if let Some(f) = r.feedback_ratio {
+        m.insert("feedback_ratio".into(), num(f));
+    }
+    Value::Object(m)
+}
+
+pub fn replay_json(r: &Replays, dt: f64, substeps: usize, tracking: bool) -> Value {
+    json!({
+        "duration": r.duration,
+        "steps": r.whole_run.steps.len(),
+        "steps_all_replays": r.steps,
+        "seconds": r.seconds,
+        "real_time_factor": r.real_time_factor(dt),
+        "dt": dt,
+        "substeps": substeps,
+        "mode": if tracking { "pd_tracking" } else { "open_loop" },
+        "fell": r.whole.fell,
+        "growth_fit": r.whole.growth,
+        "linearised": r.linearised,
+        "segments": r.windows,
+        "phases": r.phases,
+    })
+}
+
+/// The human report: whole-motion survival, then the judged metrics.
+pub fn print_report(
+    name: &str,
+    r: &Replays,
+    judged: Option<&[Judgement]>,
+    tracking: bool,
+    dt: f64,
+) {
+    let w = &r.whole;
+    let mode = if tracking {
+        "PD tracking (not open-loop)"
+    } else {
+        "open-loop"
+    };
+    println!(
+        "{name}: {mode} replay of {:.3} s, {} replays, {:.0}x real time",
+        r.duration,
+        1 + r.windows.len() + r.phases.len(),
+        r.real_time_factor(dt)
+    );
+    match w.time_to_divergence {
+        Some(t) => println!("  whole motion: diverged at t = {t:.3} s"),
+        None => println!("  whole motion: never diverged"),
+    }
+    if let Some(f) = w.fell {
+        println!("  whole motion: fallen at t = {f:.3} s (replay stopped)");
+    }
+    let lin: Vec<String> = r
+        .linearised
+        .iter()
+        .map(|l| format!("{:.1}", l.rate))
+        .collect();
+    println!(
+        "  growth rate {} 1/s (fit), linearised model rate per phase [{}] 1/s",
+        w.growth.map_or("n/a".into(), |g| format!(
+            "{:.2} over {:.2}-{:.2} s",
+            g.rate, g.from, g.to
+        )),
+        lin.join(", ")
+    );
+    println!(
+        "  max drift: base {:.3e} m, {:.3e} rad, joints {:.3e} rad",
+        w.base_position, w.base_angle, w.joint
+    );
+    if let Some(f) = r.feedback_ratio {
+        println!("  feedback effort ratio (RMS feedback / RMS planned torque) {f:.3}");
+    }
+    println!(
+        "  {:<30} {:>12} {:>12} {:>5}  verdict",
+        "metric", "value", "threshold", "unit"
+    );
+    for metric in Metric::ALL {
+        let v = metric.value(r);
+        match judged.and_then(|j| j.iter().find(|j| j.metric == metric)) {
+            Some(j) => println!(
+                "  {:<30} {:>12.4e} {:>12.4e} {:>5}  {}",
+                metric.name(),
+                v,
+                j.threshold,
+                metric.unit(),
+                if j.pass { "pass" } else { "FAIL" }
+            ),
+            None => println!(
+                "  {:<30} {:>12.4e} {:>12} {:>5}",
+                metric.name(),
+                v,
+                "-",
+                metric.unit()
+            ),
+        }
+    }
+}

@@ -1,0 +1,226 @@
+//! `multicontact validate SCENARIO...`: plan, replay, judge against the thresholds.
+
+use super::output::write_json;
+use super::plan::{plan_summary, save_plan};
+use super::replay_report::{metrics_json, print_report, replay_json};
+use super::ValidateArgs;
+use crate::error::Error;
+use crate::metrics::thresholds::{judge, Judgement, Metric, Thresholds};
+use crate::model::scenario::PlannerFile;
+use crate::model::Scenario;
+use crate::planner::plan;
+use crate::sim::replays::run_replays;
+use crate::solver::{Iteration, Status};
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+
+/// One scenario's outcome.
+struct Outcome {
+    name: String,
+    converged: bool,
+    status: String,
+    judged: Vec<Judgement>,
+    seconds: f64,
+}
+
+impl Outcome {
+    fn pass(&self) -> bool {
+        self.converged && self.judged.iter().all(|j| j.pass)
+    }
+    fn failed(&self) -> Vec<String> {
+        let mut f: Vec<String> = Vec::new();
+        if !self.converged {
+            f.push(format!("plan ({})", self.status));
+        }
+        f.extend(
+            self.judged
+                .iter()
+                .filter(|j| !j.pass)
+                .map(|j| j.metric.name().to_string()),
+        );
+        f
+    }
+}
+
+pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
+    // Every input is checked before any long work starts.
+    let thresholds = Thresholds::load(&args.thresholds)?;
+    let replay_plan = args.replay.plan()?;
+    let overrides = PlannerFile {
+        max_iterations: args.max_iterations,
+        ..Default::default()
+    };
+    let mut scenarios = Vec::new();
+    for path in &args.scenarios {
+        let base = Scenario::load(path)?;
+        scenarios.push(Scenario::from_texts(
+            &base.file,
+            &base.text,
+            &base.robot_file,
+            &base.robot_text,
+            Some(&overrides),
+        )?);
+    }
+    std::fs::create_dir_all(&args.output)
+        .map_err(|e| Error::Usage(format!("{}: cannot create: {e}", args.output.display())))?;
+    let quiet = args.out.quiet;
+    let tty = !quiet && std::io::stderr().is_terminal();
+    let mut outcomes = Vec::new();
+    let mut results = Vec::new();
+    for sc in scenarios {
+        let name = sc.name.clone();
+        let clock = std::time::Instant::now();
+        let show = |it: &Iteration| {
+            if tty {
+                eprint!(
+                    "\r  {name}: planning, iteration {} cost {:.4e} violation {:.2e} ({:.0} s)\x1b[K",
+                    it.iteration, it.cost, it.violation, it.seconds
+                );
+            }
+            !super::interrupted()
+        };
+        let result = plan(sc, args.init, show)?;
+        if tty {
+            eprintln!();
+        }
+        let plan_path = args.output.join(format!("{name}.plan.json"));
+        save_plan(&result, &plan_path)?;
+        let converged = result.status() == Status::Converged;
+        let r = run_replays(
+            &result.problem,
+            &result.solve.x,
+            &replay_plan,
+            super::progress_line(quiet),
+        );
+        let limits = thresholds.for_scenario(&name);
+        let judged: Vec<Judgement> = Metric::ALL
+            .iter()
+            .map(|&m| judge(m, m.value(&r), limits[&m]))
+            .collect();
+        let tracking = replay_plan.settings.tracking.is_some();
+        if !quiet {
+            println!(
+                "{name}: plan {} after {} iterations ({:.1} s), written to {}",
+                result.status().name(),
+                result.solve.iterations,
+                result.solve.seconds,
+                plan_path.display()
+            );
+            print_report(
+                &name,
+                &r,
+                Some(&judged),
+                tracking,
+                replay_plan.settings.world.dt,
+            );
+        }
+        let outcome = Outcome {
+            name: name.clone(),
+            converged,
+            status: result.status().name().to_string(),
+            judged,
+            seconds: clock.elapsed().as_secs_f64(),
+        };
+        if !quiet {
+            println!(
+                "  verdict: {}",
+                if outcome.pass() {
+                    "pass".to_string()
+                } else {
+                    format!("FAIL ({})", outcome.failed().join(", "))
+                }
+            );
+        }
+        let w = replay_plan.settings.world;
+        let th: serde_json::Map<String, Value> = limits
+            .iter()
+            .map(|(k, v)| (k.name().to_string(), json!(v)))
+            .collect();
+        results.push(json!({
+            "scenario": name,
+            "plan": plan_summary(&result),
+            "plan_file": plan_path.display().to_string(),
+            "replay": replay_json(&r, w.dt, w.substeps, tracking),
+            "metrics": metrics_json(&r),
+            "thresholds": th,
+            "verdict": if outcome.pass() { "pass" } else { "fail" },
+            "failed": outcome.failed(),
+            "log": Value::Null,
+        }));
+        outcomes.push(outcome);
+        if super::interrupted() {
+            break;
+        }
+    }
+    let pass = outcomes.iter().all(Outcome::pass) && outcomes.len() == args.scenarios.len();
+    if let Some(j) = &args.out.json {
+        write_json(
+            j,
+            &json!({"verdict": if pass { "pass" } else { "fail" }, "thresholds_file": thresholds.file, "scenarios": results}),
+        )?;
+    }
+    if let Some(path) = &args.junit {
+        write_junit(path, &outcomes)?;
+    }
+    Ok(if pass { 0 } else { 1 })
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn junit_xml(outcomes: &[Outcome]) -> String {
+    let mut cases = String::new();
+    let (mut tests, mut failures) = (0, 0);
+    for o in outcomes {
+        let mut case = |name: &str, failure: Option<String>| {
+            tests += 1;
+            cases.push_str(&format!(
+                "    <testcase classname=\"{}\" name=\"{}\">",
+                xml_escape(&o.name),
+                xml_escape(name)
+            ));
+            if let Some(f) = failure {
+                failures += 1;
+                cases.push_str(&format!("<failure message=\"{}\"/>", xml_escape(&f)));
+            }
+            cases.push_str("</testcase>\n");
+        };
+        case(
+            "plan_converged",
+            (!o.converged).then(|| format!("planner status: {}", o.status)),
+        );
+        for j in &o.judged {
+            let rel = match j.metric.direction() {
+                crate::metrics::thresholds::Direction::AtMost => "<=",
+                crate::metrics::thresholds::Direction::AtLeast => ">=",
+            };
+            case(
+                j.metric.name(),
+                (!j.pass).then(|| {
+                    format!(
+                        "{} = {:.4e} {}, needs {rel} {:.4e}",
+                        j.metric.name(),
+                        j.value,
+                        j.metric.unit(),
+                        j.threshold
+                    )
+                }),
+            );
+        }
+    }
+    let time: f64 = outcomes.iter().map(|o| o.seconds).sum();
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n  <testsuite name=\"multicontact validate\" tests=\"{tests}\" failures=\"{failures}\" time=\"{time:.3}\">\n{cases}  </testsuite>\n</testsuites>\n"
+    )
+}
+
+fn write_junit(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Error> {
+    let tmp = path.with_extension("xml.tmp");
+    let io = |e: std::io::Error| Error::Usage(format!("{}: cannot write: {e}", path.display()));
+    std::fs::write(&tmp, junit_xml(outcomes)).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
