@@ -76,12 +76,13 @@ pub struct ReplayArgs {
     /// Fixed step (s)
     #[arg(long, default_value_t = 1e-3)]
     pub dt: f64,
-    /// Rapier solver iterations per step (num_solver_iterations)
-    #[arg(long, default_value_t = 4)]
+    /// Rapier solver iterations per step (num_solver_iterations, its substeps)
+    #[arg(long, default_value_t = 2)]
     pub substeps: usize,
-    /// Natural frequency (Hz) of contacts with the surfaces (penetration ∝ 1/f²;
-    /// Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s)
-    #[arg(long, default_value_t = 1000.0)]
+    /// Natural frequency (Hz) of contacts with the surfaces: penetration ∝ 1/f²
+    /// (Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s); at
+    /// most substeps/dt, beyond which the contact solve rings
+    #[arg(long, default_value_t = 2000.0)]
     pub contact_frequency: f64,
     /// Window length (s) of the segment replays
     #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
@@ -133,6 +134,13 @@ impl ReplayArgs {
         }
         if self.substeps == 0 {
             return Err(Error::Usage("--substeps must be at least 1".into()));
+        }
+        let stiffest = self.substeps as f64 / self.dt;
+        if self.contact_frequency > stiffest * (1.0 + 1e-9) {
+            return Err(Error::Usage(format!(
+                "--contact-frequency {} Hz is stiffer than {} substeps of {} s resolve (at most {stiffest} Hz)",
+                self.contact_frequency, self.substeps, self.dt
+            )));
         }
         if !(self.kp.is_finite() && self.kd.is_finite() && self.kp >= 0.0 && self.kd >= 0.0) {
             return Err(Error::Usage(

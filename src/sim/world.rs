@@ -28,8 +28,8 @@ impl Default for WorldSettings {
     fn default() -> Self {
         WorldSettings {
             dt: 1e-3,
-            substeps: 4,
-            contact_frequency: 1000.0,
+            substeps: 2,
+            contact_frequency: 2000.0,
             fixed_base: false,
         }
     }

@@ -198,3 +198,12 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
         "tracking drifts less than open loop"
     );
 }
+
+#[test]
+fn committed_thresholds_give_every_metric() {
+    use multicontact::metrics::thresholds::{Metric, Thresholds};
+    let t = Thresholds::load(&repo().join("validation/thresholds.toml")).expect("thresholds parse");
+    for name in ["walk", "climb", "cartwheel", "balance"] {
+        assert_eq!(t.for_scenario(name).len(), Metric::ALL.len(), "{name}");
+    }
+}

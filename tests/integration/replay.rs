@@ -223,15 +223,15 @@ fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
         r.whole.time_to_divergence
     );
     // The plan is exact statics, so what drifts is the engine's first error (the
-    // contact solve of a fresh world without warm start, and a 1 kHz contact's
-    // compliance, g/ω² ≈ 2.5e-7 m) amplified by the unstable mode over 0.2 s
-    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 1.0e-4 m, 1.5e-4 rad, 2.3e-3 rad joints,
-    // 4e-7 m slip. The bounds allow twice that; Rapier's default contact softness
-    // (60 Hz: 7e-4 m and 5e-4 m of slip) or a leftover joint damping break them.
-    assert!(dp < 2e-4, "segment base drift {dp} m");
-    assert!(da < 3e-4, "segment base angle drift {da} rad");
-    assert!(dj < 5e-3, "segment joint drift {dj} rad");
-    assert!(slip < 1e-5, "slip {slip} m");
+    // contact solve of a fresh world without warm start, and a 2 kHz contact's
+    // compliance, g/ω² ≈ 6e-8 m) amplified by the unstable mode over 0.2 s
+    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad joints,
+    // 1.1e-6 m slip. The bounds allow about twice that; Rapier's default contact
+    // softness (60 Hz: 7e-4 m, 5e-4 m of slip) or a leftover joint damping break them.
+    assert!(dp < 8e-5, "segment base drift {dp} m");
+    assert!(da < 1.2e-4, "segment base angle drift {da} rad");
+    assert!(dj < 2e-3, "segment joint drift {dj} rad");
+    assert!(slip < 3e-6, "slip {slip} m");
     assert!(
         margin > 0.9,
         "a pure normal force stays inside the cone: {margin}"

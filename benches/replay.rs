@@ -1,0 +1,58 @@
+//! `cargo bench --bench replay`: replay speed as a real-time factor (simulated seconds
+//! per wall second) at 1 ms for each benchmark scenario: the whole motion, then every
+//! 0.2 s window and every phase, restarted from the plan. The plan is the posture
+//! initial guess (replay speed does not depend on whether the plan converged; the
+//! whole-motion replay stops where the robot falls).
+
+use multicontact::model::Scenario;
+use multicontact::problem::init::Init;
+use multicontact::problem::Problem;
+use multicontact::sim::reference::Reference;
+use multicontact::sim::replay::{replay, windows, ReplaySettings};
+use multicontact::sim::world::World;
+use std::path::Path;
+use std::time::Instant;
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let settings = ReplaySettings::default();
+    let dt = settings.world.dt;
+    println!(
+        "{:<10} {:>9} {:>14} {:>14} {:>16} {:>14}",
+        "scenario", "duration", "whole steps", "whole (x RT)", "segment steps", "segments (x RT)"
+    );
+    for name in ["cartwheel", "walk", "climb"] {
+        let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
+        let pb = Problem::new(sc).expect("problem");
+        let p = pb.initial_guess(Init::Posture);
+        let sc = &pb.sc;
+        let mut r = Reference::new(&pb, &p);
+        let d = r.duration();
+        let t = Instant::now();
+        let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
+        let whole = replay(&mut w, &mut r, 0.0, d, &settings, true).steps.len();
+        let whole_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut seg = 0;
+        let mut spans = windows(d, 0.2);
+        let mut t0 = 0.0;
+        for &dur in r.phase_durations().to_vec().iter() {
+            spans.push((t0, t0 + dur));
+            t0 += dur;
+        }
+        for (a, b) in spans {
+            let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
+            seg += replay(&mut w, &mut r, a, b, &settings, false).steps.len();
+        }
+        let seg_s = t.elapsed().as_secs_f64();
+        println!(
+            "{:<10} {:>8.2}s {:>14} {:>13.1}x {:>16} {:>13.1}x",
+            name,
+            d,
+            whole,
+            whole as f64 * dt / whole_s,
+            seg,
+            seg as f64 * dt / seg_s
+        );
+    }
+}
