@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod log;
 pub mod metrics;
 pub mod model;
 pub mod planner;

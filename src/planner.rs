@@ -76,7 +76,13 @@ impl PlanFile {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| crate::error::Error::input(&file, "", format!("cannot read file: {e}")))?;
-        let pf: PlanFile = serde_json::from_str(&text).map_err(|e| {
+        PlanFile::from_json(&file, &text)
+    }
+
+    /// A plan from its JSON text (`file` names it in errors).
+    pub fn from_json(file: &str, text: &str) -> crate::error::Result<(PlanFile, Scenario)> {
+        let file = file.to_string();
+        let pf: PlanFile = serde_json::from_str(text).map_err(|e| {
             crate::error::Error::Input(crate::error::InputError {
                 file: file.clone(),
                 location: Some((e.line(), e.column())),

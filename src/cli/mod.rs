@@ -1,6 +1,7 @@
 //! The command line (DESIGN.md, "Command line"): parsing, dispatch, exit codes.
 
 mod check;
+mod inspect;
 mod output;
 pub mod plan;
 mod replay_report;
@@ -55,6 +56,21 @@ pub enum Command {
     /// Exits 0 when every scenario's plan converged and every threshold is met, 1 when
     /// one is not (all scenarios are still run and reported), 2 on bad input.
     Validate(ValidateArgs),
+    /// What a log holds: topics with schemas and message counts, time range, settings,
+    /// the plan's status and the validation summary and verdict.
+    ///
+    /// Exits 2 for a file that is not MCAP, is truncated (saying how many messages are
+    /// recoverable) or is not a multicontact log.
+    Inspect(InspectArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct InspectArgs {
+    /// A log written by plan, simulate or validate
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    #[command(flatten)]
+    pub out: OutputArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -111,6 +127,16 @@ pub struct ReplayArgs {
 }
 
 impl ReplayArgs {
+    /// The settings as recorded in a log.
+    pub fn describe(&self) -> serde_json::Value {
+        serde_json::json!({"dt": self.dt, "substeps": self.substeps,
+            "contact_frequency": self.contact_frequency, "segment": self.segment,
+            "phases": !self.no_phases, "divergence_position": self.divergence_position,
+            "divergence_angle": self.divergence_angle,
+            "start_velocity": format!("{:?}", self.start_velocity),
+            "tracking": self.tracking.map_or("none".to_string(), |_| format!("pd kp={} kd={}", self.kp, self.kd))})
+    }
+
     pub fn plan(&self) -> Result<crate::sim::replays::ReplayPlan, Error> {
         let positive = |name: &str, v: f64| -> Result<(), Error> {
             if v.is_finite() && v > 0.0 {
@@ -174,11 +200,42 @@ impl ReplayArgs {
     }
 }
 
+#[derive(clap::Args, Debug, Clone)]
+pub struct LogArgs {
+    /// Rate (Hz) at which the plan is sampled into the log
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
+    pub sample_rate: f64,
+    /// Rate (Hz) of the Foxglove /scene messages
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub scene_rate: f64,
+}
+
+impl LogArgs {
+    pub fn check(&self) -> Result<(), Error> {
+        for (name, v) in [
+            ("sample-rate", self.sample_rate),
+            ("scene-rate", self.scene_rate),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 1e5) {
+                return Err(Error::Usage(format!(
+                    "--{name} must be in (0, 100000] Hz, got {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
-    /// A plan written by `plan` or `validate`
-    #[arg(value_name = "PLAN")]
+    /// A log written by `plan` or `validate` (or a JSON plan file)
+    #[arg(value_name = "LOG")]
     pub plan: PathBuf,
+    /// Where to write this run's log (default out/NAME.sim.mcap)
+    #[arg(short, long, value_name = "LOG")]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub log: LogArgs,
     #[command(flatten)]
     pub replay: ReplayArgs,
     #[command(flatten)]
@@ -190,9 +247,11 @@ pub struct ValidateArgs {
     /// Scenario files (TOML)
     #[arg(required = true, value_name = "SCENARIO")]
     pub scenarios: Vec<PathBuf>,
-    /// Directory for the plans (one per scenario)
+    /// Directory for the logs (one NAME.mcap per scenario)
     #[arg(short, long, value_name = "DIR", default_value = "out")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub log: LogArgs,
     /// Thresholds file
     #[arg(
         long,
@@ -234,9 +293,12 @@ pub struct PlanArgs {
     /// Scenario file (TOML)
     #[arg(value_name = "SCENARIO")]
     pub scenario: PathBuf,
-    /// Where to write the plan (JSON; default out/NAME.plan.json)
-    #[arg(short, long, value_name = "PLAN")]
+    /// Where to write the log (MCAP; default out/NAME.mcap); a path ending in .json
+    /// writes the bare plan file instead
+    #[arg(short, long, value_name = "LOG")]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub log: LogArgs,
     /// Initial guess: the paper's all-zero one, or per-phase static postures
     #[arg(long, value_enum, default_value = "posture")]
     pub init: crate::problem::init::Init,
@@ -314,6 +376,7 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
         Command::Plan(args) => plan::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Validate(args) => validate::run(&args),
+        Command::Inspect(args) => inspect::run(&args),
     }
 }
 

@@ -3,14 +3,18 @@
 use super::output::write_json;
 use super::PlanArgs;
 use crate::error::Error;
+use crate::log::record::{write_iteration, write_plan, write_setup, write_summary};
+use crate::log::writer::Log;
 use crate::model::Scenario;
 use crate::planner::{plan, PlanFile, PlanResult, PLAN_FORMAT};
+use crate::sim::reference::Reference;
 use crate::solver::{Iteration, Status};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::Path;
 
 pub fn run(args: &PlanArgs) -> Result<i32, Error> {
+    args.log.check()?;
     let base = Scenario::load(&args.scenario)?;
     let overrides = args.overrides();
     let sc = Scenario::from_texts(
@@ -48,8 +52,25 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     let out = args
         .output
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{name}.plan.json")));
-    save_plan(&result, &out)?;
+        .unwrap_or_else(|| Path::new("out").join(format!("{name}.mcap")));
+    if out.extension().is_some_and(|e| e == "json") {
+        save_plan(&result, &out)?;
+    } else {
+        let mut log = Log::create(&out)?;
+        log_plan(&mut log, &result, &args.log)?;
+        let ended = if super::interrupted() {
+            "interrupted"
+        } else {
+            "finished"
+        };
+        write_summary(
+            &mut log,
+            result.verification.duration,
+            json!({"command": "plan", "ended": ended, "status": result.status().name(),
+                   "plan": plan_summary(&result)}),
+        )?;
+        log.finish()?;
+    }
     let summary = plan_summary(&result);
     if !args.out.quiet {
         print_summary(&result, &out);
@@ -66,9 +87,10 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     })
 }
 
-pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
+/// The plan as stored: texts, resolved settings, P.
+pub fn plan_file(r: &PlanResult) -> PlanFile {
     let sc = &r.problem.sc;
-    let pf = PlanFile {
+    PlanFile {
         format: PLAN_FORMAT.into(),
         scenario: sc.name.clone(),
         scenario_file: sc.file.display().to_string(),
@@ -78,7 +100,25 @@ pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
         planner: sc.planner.to_file(),
         status: r.status().name().into(),
         parameters: r.solve.x.clone(),
-    };
+    }
+}
+
+/// The plan's part of a log: the stored plan, settings, files, `/robot`, the solver's
+/// iterations and the plan sampled at the log rate.
+pub fn log_plan(log: &mut Log, r: &PlanResult, args: &super::LogArgs) -> Result<(), Error> {
+    let pf = plan_file(r);
+    let mut reference = Reference::new(&r.problem, &r.solve.x);
+    let settings = json!({"planner": r.problem.sc.planner, "init": r.init,
+                          "sample_rate": args.sample_rate, "scene_rate": args.scene_rate});
+    write_setup(log, &pf, &reference, settings)?;
+    for it in &r.solve.history {
+        write_iteration(log, it)?;
+    }
+    write_plan(log, &mut reference, args.sample_rate, args.scene_rate)
+}
+
+pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
+    let pf = plan_file(r);
     if r.solve.x.iter().any(|v| !v.is_finite()) {
         return Err(Error::Internal(
             "the plan holds a non-finite parameter".into(),

@@ -7,12 +7,9 @@ use serde_json::{json, Value};
 /// A non-finite number has no place in a summary: report it as an internal error at
 /// its source rather than let serde_json write `null`.
 fn num(x: f64) -> Value {
-    debug_assert!(x.is_finite(), "non-finite metric");
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
+    // A non-finite metric becomes null here and is refused by the log writer, which
+    // names it: the bug is then fixed where the value comes from.
+    json!(x)
 }
 
 pub fn metrics_json(r: &Replays) -> Value {
@@ -29,24 +26,19 @@ pub fn metrics_json(r: &Replays) -> Value {
     m.insert("base_angle_drift".into(), num(w.base_angle));
     m.insert("joint_drift".into(), num(w.joint));
     m.insert("diverged".into(), json!(w.time_to_divergence.is_some()));
-    m.insert(
-        "growth_rate".into(),
-        w.growth.map_or(Value::Null, |g| num(g.rate)),
-    );
+    // Absent (never null) when the drift never grew enough to fit.
+    if let Some(g) = w.growth {
+        m.insert("growth_rate".into(), num(g.rate));
+    }
     m.insert("min_planned_margin".into(), num(min_planned));
     let lin = r
         .linearised
         .iter()
         .map(|l| l.rate)
         .fold(f64::NEG_INFINITY, f64::max);
-    m.insert(
-        "linearised_rate".into(),
-        if lin.is_finite() {
-            num(lin)
-        } else {
-            Value::Null
-        },
-    );
+    if lin.is_finite() {
+        m.insert("linearised_rate".into(), num(lin));
+    }
     m.insert(
         "unplanned_contact_steps".into(),
         json!(r
@@ -62,7 +54,7 @@ pub fn metrics_json(r: &Replays) -> Value {
 }
 
 pub fn replay_json(r: &Replays, dt: f64, substeps: usize, tracking: bool) -> Value {
-    json!({
+    let mut v = json!({
         "duration": r.duration,
         "steps": r.whole_run.steps.len(),
         "steps_all_replays": r.steps,
@@ -71,12 +63,17 @@ pub fn replay_json(r: &Replays, dt: f64, substeps: usize, tracking: bool) -> Val
         "dt": dt,
         "substeps": substeps,
         "mode": if tracking { "pd_tracking" } else { "open_loop" },
-        "fell": r.whole.fell,
-        "growth_fit": r.whole.growth,
         "linearised": r.linearised,
         "segments": r.windows,
         "phases": r.phases,
-    })
+    });
+    if let Some(f) = r.whole.fell {
+        v["fell"] = json!(f);
+    }
+    if let Some(g) = r.whole.growth {
+        v["growth_fit"] = json!(g);
+    }
+    v
 }
 
 /// The human report: whole-motion survival, then the judged metrics.

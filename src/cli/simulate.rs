@@ -4,13 +4,17 @@ use super::output::write_json;
 use super::replay_report::{metrics_json, print_report, replay_json};
 use super::SimulateArgs;
 use crate::error::Error;
-use crate::planner::PlanFile;
+use crate::log::read::load_plan;
+use crate::log::record::{write_plan, write_run, write_segments, write_setup, write_summary};
+use crate::log::writer::Log;
 use crate::problem::Problem;
+use crate::sim::reference::Reference;
 use crate::sim::replays::run_replays;
 use serde_json::json;
 
 pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
-    let (pf, sc) = PlanFile::load(&args.plan)?;
+    args.log.check()?;
+    let (pf, sc) = load_plan(&args.plan)?;
     let problem = Problem::new(sc)?;
     if pf.parameters.len() != problem.n_params() {
         return Err(Error::input(
@@ -25,8 +29,44 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
     }
     let plan = args.replay.plan()?;
     let quiet = args.out.quiet;
+    let out = args.output.clone().unwrap_or_else(|| {
+        std::path::Path::new("out").join(format!("{}.sim.mcap", problem.sc.name))
+    });
+    let mut log = Log::create(&out)?;
     let r = run_replays(&problem, &pf.parameters, &plan, super::progress_line(quiet));
     let tracking = plan.settings.tracking.is_some();
+    let w = plan.settings.world;
+    let mut reference = Reference::new(&problem, &pf.parameters);
+    let settings = json!({"planner": problem.sc.planner, "replay": args.replay.describe(),
+                          "sample_rate": args.log.sample_rate, "scene_rate": args.log.scene_rate});
+    write_setup(&mut log, &pf, &reference, settings)?;
+    write_plan(
+        &mut log,
+        &mut reference,
+        args.log.sample_rate,
+        args.log.scene_rate,
+    )?;
+    write_run(
+        &mut log,
+        &problem.sc,
+        &r.whole_run,
+        args.log.scene_rate,
+        w.dt,
+    )?;
+    write_segments(&mut log, &r.windows)?;
+    write_segments(&mut log, &r.phases)?;
+    let ended = if super::interrupted() {
+        "interrupted"
+    } else {
+        "finished"
+    };
+    write_summary(
+        &mut log,
+        r.duration,
+        json!({"command": "simulate", "ended": ended, "status": pf.status, "metrics": metrics_json(&r),
+               "replay": replay_json(&r, w.dt, w.substeps, tracking)}),
+    )?;
+    let out = log.finish()?;
     if !quiet {
         print_report(&problem.sc.name, &r, None, tracking, plan.settings.world.dt);
     }
@@ -38,6 +78,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
                 "scenario": problem.sc.name,
                 "plan_file": args.plan.display().to_string(),
                 "plan_status": pf.status,
+                "log": out.display().to_string(),
                 "replay": replay_json(&r, w.dt, w.substeps, tracking),
                 "metrics": metrics_json(&r),
             }),

@@ -1,10 +1,12 @@
 //! `multicontact validate SCENARIO...`: plan, replay, judge against the thresholds.
 
 use super::output::write_json;
-use super::plan::{plan_summary, save_plan};
+use super::plan::{log_plan, plan_summary};
 use super::replay_report::{metrics_json, print_report, replay_json};
 use super::ValidateArgs;
 use crate::error::Error;
+use crate::log::record::{write_run, write_segments, write_summary};
+use crate::log::writer::Log;
 use crate::metrics::thresholds::{judge, Judgement, Metric, Thresholds};
 use crate::model::scenario::PlannerFile;
 use crate::model::Scenario;
@@ -46,6 +48,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
     // Every input is checked before any long work starts.
     let thresholds = Thresholds::load(&args.thresholds)?;
     let replay_plan = args.replay.plan()?;
+    args.log.check()?;
     let overrides = PlannerFile {
         max_iterations: args.max_iterations,
         ..Default::default()
@@ -70,6 +73,8 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
     for sc in scenarios {
         let name = sc.name.clone();
         let clock = std::time::Instant::now();
+        let log_path = args.output.join(format!("{name}.mcap"));
+        let mut log = Log::create(&log_path)?;
         let show = |it: &Iteration| {
             if tty {
                 eprint!(
@@ -83,8 +88,6 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
         if tty {
             eprintln!();
         }
-        let plan_path = args.output.join(format!("{name}.plan.json"));
-        save_plan(&result, &plan_path)?;
         let converged = result.status() == Status::Converged;
         let r = run_replays(
             &result.problem,
@@ -100,11 +103,10 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
         let tracking = replay_plan.settings.tracking.is_some();
         if !quiet {
             println!(
-                "{name}: plan {} after {} iterations ({:.1} s), written to {}",
+                "{name}: plan {} after {} iterations ({:.1} s)",
                 result.status().name(),
                 result.solve.iterations,
                 result.solve.seconds,
-                plan_path.display()
             );
             print_report(
                 &name,
@@ -136,16 +138,55 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             .iter()
             .map(|(k, v)| (k.name().to_string(), json!(v)))
             .collect();
+        let verdicts: serde_json::Map<String, Value> = outcome
+            .judged
+            .iter()
+            .map(|j| {
+                (
+                    j.metric.name().to_string(),
+                    json!(if j.pass { "pass" } else { "fail" }),
+                )
+            })
+            .collect();
+        let log_clock = std::time::Instant::now();
+        log_plan(&mut log, &result, &args.log)?;
+        write_run(
+            &mut log,
+            &result.problem.sc,
+            &r.whole_run,
+            args.log.scene_rate,
+            w.dt,
+        )?;
+        write_segments(&mut log, &r.windows)?;
+        write_segments(&mut log, &r.phases)?;
+        let verdict = if outcome.pass() { "pass" } else { "fail" };
+        let ended = if super::interrupted() {
+            "interrupted"
+        } else {
+            "finished"
+        };
+        write_summary(
+            &mut log,
+            r.duration,
+            json!({"command": "validate", "ended": ended, "status": result.status().name(),
+                   "plan": plan_summary(&result), "metrics": metrics_json(&r), "thresholds": th,
+                   "verdict": verdicts, "overall": verdict, "failed": outcome.failed()}),
+        )?;
+        let (messages, bytes) = (log.counts().values().sum::<u64>(), log.bytes());
+        let log_path = log.finish()?;
+        let log_seconds = log_clock.elapsed().as_secs_f64();
         results.push(json!({
             "scenario": name,
             "plan": plan_summary(&result),
-            "plan_file": plan_path.display().to_string(),
             "replay": replay_json(&r, w.dt, w.substeps, tracking),
             "metrics": metrics_json(&r),
             "thresholds": th,
-            "verdict": if outcome.pass() { "pass" } else { "fail" },
+            "verdict": verdict,
             "failed": outcome.failed(),
-            "log": Value::Null,
+            "log": log_path.display().to_string(),
+            "log_stats": {"messages": messages, "json_bytes": bytes, "seconds": log_seconds,
+                          "seconds_total": outcome.seconds + log_seconds,
+                          "file_bytes": std::fs::metadata(&log_path).map(|m| m.len()).unwrap_or(0)},
         }));
         outcomes.push(outcome);
         if super::interrupted() {

@@ -61,6 +61,7 @@ pub struct SegmentSummary {
     pub start: f64,
     pub end: f64,
     /// The phase this segment is (for per-phase segments).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub phase: Option<usize>,
     /// Drift at the segment's end: m, rad, rad (max over joints).
     pub base_position: f64,

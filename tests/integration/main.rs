@@ -4,6 +4,7 @@
 mod bad_input;
 mod check_cli;
 mod derivatives;
+mod log;
 mod physics;
 mod plan_cli;
 mod problem;

@@ -158,7 +158,7 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
     );
 
     // The plan validate wrote replays the same through `simulate`.
-    let plan = dir.join("balance.plan.json");
+    let plan = dir.join("balance.mcap");
     let (code, stdout, err) = run(
         &["simulate", plan.to_str().unwrap(), "--json", "-", "--quiet"],
         &dir,
