@@ -11,6 +11,7 @@ pub mod metrics;
 pub mod model;
 pub mod planner;
 pub mod problem;
+pub mod reproduce;
 pub mod scalar;
 pub mod sim;
 pub mod solver;

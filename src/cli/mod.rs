@@ -5,6 +5,7 @@ mod inspect;
 mod output;
 pub mod plan;
 mod replay_report;
+mod reproduce;
 mod simulate;
 mod validate;
 
@@ -62,6 +63,35 @@ pub enum Command {
     /// Exits 2 for a file that is not MCAP, is truncated (saying how many messages are
     /// recoverable) or is not a multicontact log.
     Inspect(InspectArgs),
+    /// Run the paper's experiments on our robots and write a Markdown report beside
+    /// the paper's figures.
+    ///
+    /// Tables I and II (base as variables / computed, no cost, N_eq 0-3), the grid
+    /// transcription, forces as variables, Table III (cases 1-3, no cost) and Table IV
+    /// (the full problem, plus the open-loop replay's drift and margin). Every run has a
+    /// wall-clock budget; the full set fits in 30 minutes at the default.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReproduceArgs {
+    /// Which table (all: every one)
+    #[arg(long, value_enum, default_value = "all")]
+    pub table: crate::reproduce::Table,
+    /// Only these motions (comma-separated: cartwheel, climb, walk)
+    #[arg(long = "motion", value_delimiter = ',')]
+    pub motions: Option<Vec<String>>,
+    /// Wall-clock budget per run (s)
+    #[arg(long, default_value_t = 24.0)]
+    pub budget: f64,
+    /// Directory of the benchmark scenarios
+    #[arg(long, default_value = "scenarios")]
+    pub scenarios: PathBuf,
+    /// The Markdown report
+    #[arg(short, long, default_value = "docs/REPRODUCTION.md")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub out: OutputArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -377,6 +407,7 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Validate(args) => validate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
     }
 }
 

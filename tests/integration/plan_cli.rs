@@ -207,3 +207,69 @@ fn committed_thresholds_give_every_metric() {
         assert_eq!(t.for_scenario(name).len(), Metric::ALL.len(), "{name}");
     }
 }
+
+#[test]
+fn reproduce_writes_a_report_with_a_status_on_every_row() {
+    let dir = temp_dir("reproduce");
+    let out = dir.join("REPRODUCTION.md");
+    let (code, stdout, err) = run(
+        &[
+            "reproduce",
+            "--table",
+            "II",
+            "--motion",
+            "cartwheel",
+            "--budget",
+            "2",
+            "--scenarios",
+            repo().join("scenarios").to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "N_eq 0..3");
+    let statuses = [
+        "converged",
+        "infeasible",
+        "iteration_limit",
+        "failed",
+        "time_limit",
+    ];
+    for r in runs {
+        assert!(statuses.contains(&r["status"].as_str().unwrap()), "{r}");
+        assert!(r["parameters"].as_u64().unwrap() > 0 && r["constraints"].as_u64().unwrap() > 0);
+    }
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(md.starts_with("# Reproducing the paper's experiments"));
+    assert!(
+        md.contains("at commit `") && md.contains("multicontact reproduce --table II"),
+        "{md}"
+    );
+    assert!(md.contains("## Table II: computed base"));
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| cartwheel |"))
+        .collect();
+    assert_eq!(rows.len(), 4, "{md}");
+    for r in rows {
+        assert!(
+            statuses.iter().any(|s| r.contains(&format!("| {s} |"))),
+            "row without a status: {r}"
+        );
+        assert!(
+            r.contains(" / ok |") || r.contains("/ ? |") || r.contains(" ok |"),
+            "paper column: {r}"
+        );
+    }
+    assert!(
+        md.contains("## Findings\n\n- *Computed base converges"),
+        "{md}"
+    );
+}
