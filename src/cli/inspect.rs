@@ -41,11 +41,15 @@ pub fn run(args: &InspectArgs) -> Result<i32, Error> {
                         .and_then(|vs| vs.get(k))
                         .and_then(Value::as_str)
                         .unwrap_or("");
+                    let show = |x: &Value| match x.as_f64() {
+                        Some(f) if x.is_f64() => format!("{f:.4e}"),
+                        _ => x.to_string(),
+                    };
                     let th = s
                         .get("thresholds")
                         .and_then(|t| t.get(k))
-                        .map_or(String::new(), |t| format!("threshold {t}"));
-                    println!("    {k:<30} {v:<24} {th:<24} {verdict}");
+                        .map_or(String::new(), |t| format!("threshold {}", show(t)));
+                    println!("    {k:<30} {:>12} {th:<22} {verdict}", show(v));
                 }
             }
             if let Some(o) = s.get("overall").and_then(Value::as_str) {

@@ -500,13 +500,10 @@ fn build_qp<N: Nlp>(
     // inequalities, s⁺ and s⁻ for equalities. Every other row holds at d = 0 (which
     // the region and the bounds contain), so the QP is always feasible.
     let tol = 1e-12;
-    let all = elastic_all();
     let elastic: Vec<bool> = rows
         .iter()
         .map(|&r| {
-            if all {
-                true
-            } else if eq[r] {
+            if eq[r] {
                 cur.gs[r].abs() > tol
             } else {
                 cur.gs[r] > tol
@@ -702,12 +699,6 @@ fn update_bfgs<N: Nlp>(
 
 #[cfg(test)]
 mod tests;
-
-/// `MULTICONTACT_ELASTIC=all`: every row in the QP gets an elastic slack (experiment).
-fn elastic_all() -> bool {
-    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| std::env::var("MULTICONTACT_ELASTIC").is_ok_and(|v| v == "all"))
-}
 
 /// `MULTICONTACT_TRACE=1` prints each iteration's QP size, timings and KKT measures.
 fn trace() -> bool {
