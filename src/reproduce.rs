@@ -330,6 +330,12 @@ pub fn report(outcomes: &[Outcome], header: &str, budget: f64) -> String {
     let mut s = String::new();
     s.push_str("# Reproducing the paper's experiments\n\n");
     s.push_str(header);
+    let converged = outcomes.iter().filter(|o| o.status == "converged").count();
+    s.push_str(&format!(
+        "\n**{converged} of {} runs converged.** Statuses are what happened; a `time_limit` run is \
+         reported with the violations of the point where its budget ran out.\n",
+        outcomes.len()
+    ));
     s.push_str(&format!(
         "\nEvery run starts from the posture initial guess and has a wall-clock budget of {budget:.0} s \
          (`time_limit` when it ran out) on top of the paper's iteration limit. Violations are the dense \
@@ -420,9 +426,21 @@ pub fn findings(outcomes: &[Outcome]) -> Vec<String> {
             .iter()
             .filter(|o| o.run.table == Table::Grid && o.max_inequality > 1e-6)
             .count();
+        let taylor_converged = outcomes
+            .iter()
+            .filter(|o| matches!(o.run.table, Table::I | Table::II))
+            .any(conv);
+        let verdict = if cg > 0 && between > 0 {
+            "confirmed: converged at the grid points, violated between them"
+        } else if cg > 0 {
+            "not confirmed"
+        } else if taylor_converged {
+            "confirmed: the grid runs fail where Taylor runs converge"
+        } else {
+            "consistent, but not telling: no Taylor run converged either"
+        };
         f.push(format!(
-            "*Grid transcription fails or violates between grid points*: {cg}/{ng} grid runs converged; {between}/{ng} violate an inequality between grid points by more than 1e-6 (dense verifier) — {}.",
-            if cg == 0 || between > 0 { "confirmed" } else { "not confirmed" }
+            "*Grid transcription fails or violates between grid points*: {cg}/{ng} grid runs converged; {between}/{ng} end with an inequality violated between grid points by more than 1e-6 (dense verifier) — {verdict}."
         ));
     }
     if let Some(o) = outcomes.iter().find(|o| o.run.table == Table::Forces) {
@@ -431,7 +449,13 @@ pub fn findings(outcomes: &[Outcome]) -> Vec<String> {
             o.status,
             o.iterations,
             fmt_e(o.closure_position),
-            if conv(o) { "not confirmed" } else { "consistent with the claim (it did not converge)" }
+            if conv(o) {
+                "not confirmed"
+            } else if o.status == "infeasible" {
+                "confirmed"
+            } else {
+                "undecided (it neither converged nor proved infeasibility)"
+            }
         ));
     }
     for motion in MOTIONS {

@@ -413,6 +413,15 @@ pub fn run(cli: Cli) -> Result<i32, Error> {
 
 static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// How a run ended, for its log's `/summary`.
+pub(crate) fn ended() -> &'static str {
+    if interrupted() {
+        "interrupted"
+    } else {
+        "finished"
+    }
+}
+
 /// Whether the user asked to stop (Ctrl-C): long work checks it and finishes cleanly.
 pub fn interrupted() -> bool {
     INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)

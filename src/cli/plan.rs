@@ -58,11 +58,7 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     } else {
         let mut log = Log::create(&out)?;
         log_plan(&mut log, &result, &args.log)?;
-        let ended = if super::interrupted() {
-            "interrupted"
-        } else {
-            "finished"
-        };
+        let ended = super::ended();
         write_summary(
             &mut log,
             result.verification.duration,

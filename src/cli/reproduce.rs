@@ -75,9 +75,9 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
         std::env::consts::OS
     );
     let header = format!(
-        "Produced by `multicontact reproduce --table {:?}{}` at commit `{}` on this project's machine \
+        "Produced by `multicontact reproduce --table {}{}` at commit `{}` on this project's machine \
          ({machine}), {} build, in {:.0} s of wall time ({} runs).\n",
-        args.table,
+        clap::ValueEnum::to_possible_value(&args.table).map_or("all".into(), |v| v.get_name().to_string()),
         args.motions.as_ref().map_or(String::new(), |m| format!(" --motion {}", m.join(","))),
         git_commit(if root.as_os_str().is_empty() { std::path::Path::new(".") } else { root }),
         if cfg!(debug_assertions) { "debug" } else { "release" },

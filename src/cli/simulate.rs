@@ -5,7 +5,7 @@ use super::replay_report::{metrics_json, print_report, replay_json};
 use super::SimulateArgs;
 use crate::error::Error;
 use crate::log::read::load_plan;
-use crate::log::record::{write_plan, write_run, write_segments, write_setup, write_summary};
+use crate::log::record::{write_plan, write_replays, write_setup, write_summary};
 use crate::log::writer::Log;
 use crate::problem::Problem;
 use crate::sim::reference::Reference;
@@ -46,20 +46,8 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
         args.log.sample_rate,
         args.log.scene_rate,
     )?;
-    write_run(
-        &mut log,
-        &problem.sc,
-        &r.whole_run,
-        args.log.scene_rate,
-        w.dt,
-    )?;
-    write_segments(&mut log, &r.windows)?;
-    write_segments(&mut log, &r.phases)?;
-    let ended = if super::interrupted() {
-        "interrupted"
-    } else {
-        "finished"
-    };
+    write_replays(&mut log, &problem.sc, &r, args.log.scene_rate, w.dt)?;
+    let ended = super::ended();
     write_summary(
         &mut log,
         r.duration,

@@ -5,7 +5,7 @@ use super::plan::{log_plan, plan_summary};
 use super::replay_report::{metrics_json, print_report, replay_json};
 use super::ValidateArgs;
 use crate::error::Error;
-use crate::log::record::{write_run, write_segments, write_summary};
+use crate::log::record::{write_replays, write_summary};
 use crate::log::writer::Log;
 use crate::metrics::thresholds::{judge, Judgement, Metric, Thresholds};
 use crate::model::scenario::PlannerFile;
@@ -150,21 +150,9 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             .collect();
         let log_clock = std::time::Instant::now();
         log_plan(&mut log, &result, &args.log)?;
-        write_run(
-            &mut log,
-            &result.problem.sc,
-            &r.whole_run,
-            args.log.scene_rate,
-            w.dt,
-        )?;
-        write_segments(&mut log, &r.windows)?;
-        write_segments(&mut log, &r.phases)?;
+        write_replays(&mut log, &result.problem.sc, &r, args.log.scene_rate, w.dt)?;
         let verdict = if outcome.pass() { "pass" } else { "fail" };
-        let ended = if super::interrupted() {
-            "interrupted"
-        } else {
-            "finished"
-        };
+        let ended = super::ended();
         write_summary(
             &mut log,
             r.duration,

@@ -302,6 +302,19 @@ pub fn write_segments(
     Ok(())
 }
 
+/// A set of replays: the whole-motion run at every step, then every segment's summary.
+pub fn write_replays(
+    log: &mut Log,
+    sc: &Scenario,
+    r: &crate::sim::replays::Replays,
+    scene_rate: f64,
+    dt: f64,
+) -> Result<(), Error> {
+    write_run(log, sc, &r.whole_run, scene_rate, dt)?;
+    write_segments(log, &r.windows)?;
+    write_segments(log, &r.phases)
+}
+
 /// `/summary`: how the run ended, with whatever metrics and verdicts it has.
 pub fn write_summary(log: &mut Log, t: f64, mut summary: Value) -> Result<(), Error> {
     summary["versions"] = versions();

@@ -320,3 +320,46 @@ fn a_non_finite_value_is_refused_and_leaves_no_file() {
         "an unfinished log leaves nothing: {left:?}"
     );
 }
+
+#[test]
+fn ctrl_c_still_finishes_the_log_with_a_summary() {
+    let dir = temp_dir("sigint");
+    let log = dir.join("cartwheel.mcap");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_multicontact"))
+        .args([
+            "plan",
+            repo().join("scenarios/cartwheel.toml").to_str().unwrap(),
+            "-o",
+            log.to_str().unwrap(),
+            "--quiet",
+        ])
+        .current_dir(&dir)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    // Not converged: the verdict is against the run, and the log is complete.
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (code, stdout, err) = run(
+        &["inspect", log.to_str().unwrap(), "--json", "-", "--quiet"],
+        &dir,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["summary"]["ended"], "interrupted");
+    assert_eq!(v["summary"]["command"], "plan");
+    assert!(
+        v["metadata"]["multicontact.plan"]["plan"].is_string(),
+        "the plan is stored"
+    );
+}
