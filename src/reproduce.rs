@@ -409,10 +409,12 @@ pub fn findings(outcomes: &[Outcome]) -> Vec<String> {
     let (c1, n1) = count(outcomes, Table::I, conv);
     let (c2, n2) = count(outcomes, Table::II, conv);
     if n1 + n2 > 0 {
-        let verdict = if c2 > c1 {
-            "confirmed"
-        } else if n1 == 0 || n2 == 0 {
+        let verdict = if n1 == 0 || n2 == 0 {
             "not tested on both"
+        } else if c1 + c2 == 0 {
+            "undecided: no run of either converged within its budget"
+        } else if c2 > c1 {
+            "confirmed"
         } else {
             "not confirmed"
         };

@@ -294,7 +294,7 @@ impl World {
         };
         let gv = mb.generalized_velocity();
         if !self.settings.fixed_base {
-            let th = self.positions()[2];
+            let th = self.pw.bodies[self.root].position().rotation.angle();
             let c = rot(th, self.base_com);
             // v_origin = v_com − ω × R c
             qd[0] = gv[0] + gv[2] * c[1];

@@ -273,3 +273,57 @@ fn reproduce_writes_a_report_with_a_status_on_every_row() {
         "{md}"
     );
 }
+
+#[test]
+fn findings_follow_the_numbers() {
+    use multicontact::reproduce::{findings, Outcome, Run, Table};
+    let outcome =
+        |table: Table, motion: &str, label: &str, status: &str, cost: Option<f64>| Outcome {
+            run: Run {
+                table,
+                motion: motion.into(),
+                label: label.into(),
+                overrides: Default::default(),
+                paper: String::new(),
+            },
+            status: status.into(),
+            parameters: 1,
+            constraints: 1,
+            iterations: 1,
+            seconds: 1.0,
+            cost,
+            max_inequality: 0.0,
+            closure_position: 0.0,
+            closure_angle: 0.0,
+            solver_violation: 0.0,
+            replay_drift: None,
+            replay_margin: None,
+            error: None,
+        };
+    let none = vec![
+        outcome(Table::I, "walk", "N_eq 0", "time_limit", None),
+        outcome(Table::II, "walk", "N_eq 0", "time_limit", None),
+    ];
+    assert!(
+        findings(&none)[0].contains("undecided"),
+        "{:?}",
+        findings(&none)
+    );
+    let some = vec![
+        outcome(Table::I, "walk", "N_eq 0", "failed", None),
+        outcome(Table::II, "walk", "N_eq 0", "converged", None),
+        outcome(Table::IV, "walk", "case 1", "converged", Some(300.0)),
+        outcome(Table::IV, "walk", "case 2", "converged", Some(200.0)),
+        outcome(Table::IV, "walk", "case 3", "converged", Some(250.0)),
+    ];
+    let f = findings(&some);
+    assert!(
+        f[0].contains("confirmed") && !f[0].contains("not confirmed"),
+        "{f:?}"
+    );
+    let costs = f.iter().find(|l| l.contains("in cost* on walk")).unwrap();
+    assert!(
+        costs.contains("not confirmed"),
+        "case 3 above case 2: {costs}"
+    );
+}
