@@ -1,7 +1,7 @@
 //! What goes into a log: the robot and scenario, the plan sampled at a fixed rate, the
 //! replay at every step, solver iterations, the Foxglove scene and the summary.
 
-use super::topics::{self, Topic};
+use super::topics;
 use super::writer::{nanos, Log};
 use crate::error::Error;
 use crate::metrics::step::margin;
@@ -383,9 +383,4 @@ pub fn scene(
         "timestamp": stamp, "frame_id": "world", "id": id, "lifetime": {"sec": 0, "nsec": 0},
         "frame_locked": false, "metadata": [], "arrows": arrows, "cubes": [], "spheres": [],
         "cylinders": [], "lines": lines, "triangles": [], "texts": [], "models": []}]})
-}
-
-/// Topics of a finished log, for tests and `inspect`.
-pub fn topic_by_name(name: &str) -> Option<&'static Topic> {
-    topics::ALL.iter().copied().find(|t| t.name == name)
 }

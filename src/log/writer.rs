@@ -100,10 +100,6 @@ impl Log {
         })
     }
 
-    pub fn path(&self) -> &Path {
-        &self.dest
-    }
-
     fn w(&mut self) -> &mut Writer<BufWriter<File>> {
         self.writer.as_mut().expect("log not finished")
     }

@@ -3,7 +3,7 @@
 //! reduced-coordinate multibody rooted at the base, the surfaces static, and the state
 //! read and written in the model's own coordinates (base frame pose, joint angles).
 
-use crate::model::kinematics::{contact_frame, forward_kinematics, link_pose};
+use crate::model::kinematics::{forward_kinematics, link_pose};
 use crate::model::robot::Shape;
 use crate::model::surface::{Surface, SURFACE_DEPTH};
 use crate::model::{Model, Workspace};
@@ -248,10 +248,6 @@ impl World {
         w
     }
 
-    pub fn settings(&self) -> WorldSettings {
-        self.settings
-    }
-
     fn multibody_mut(&mut self) -> Option<&mut Multibody> {
         let id = *self.pw.multibody_joints.rigid_body_link(self.root)?;
         self.pw.multibody_joints.get_multibody_mut(id.multibody)
@@ -453,15 +449,7 @@ impl World {
     }
 }
 
-/// World poses of every link and contact frame for a configuration: what the drift
-/// and slip metrics compare.
-pub fn contact_frames(model: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<[f64; 3]> {
-    forward_kinematics(model, ws, q);
-    (0..model.contacts.len())
-        .map(|c| contact_frame(model, ws, c))
-        .collect()
-}
-
+/// World poses of every link frame for a configuration (model convention).
 pub fn link_poses(model: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> Vec<[f64; 3]> {
     forward_kinematics(model, ws, q);
     (0..model.links.len()).map(|l| link_pose(ws, l)).collect()
