@@ -357,6 +357,9 @@ pub struct PlanArgs {
     /// Continuity C^k of the joint B-splines across intervals
     #[arg(long)]
     pub continuity: Option<usize>,
+    /// Band on the closure residual over every interval, m and rad (0: off)
+    #[arg(long, value_name = "TOL")]
+    pub closure_tolerance: Option<f64>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -375,6 +378,7 @@ impl PlanArgs {
             max_iterations: self.max_iterations,
             degree: self.degree,
             continuity: self.continuity,
+            closure_tolerance: self.closure_tolerance,
             ..Default::default()
         }
     }

@@ -2,6 +2,7 @@
 //! METHOD.md §4) that meets every stance of the phase within the joint bounds and
 //! keeps the other bodies above the surfaces. `check` solves one per phase.
 
+use super::kinematics::contact_frame;
 use super::robot::Model;
 use super::scenario::{Phase, Scenario};
 use super::stance_base::stance_configuration;
@@ -65,21 +66,38 @@ fn clearance_points(sc: &Scenario, phase: &Phase) -> Vec<(usize, [f64; 2], f64)>
     pts
 }
 
+/// Soft wishes a posture should meet after its stances and clearances: bodies not in
+/// stance at given poses, and the centre of mass over a given horizontal position. They
+/// shape the postures an initial guess is built from.
+#[derive(Debug, Clone, Default)]
+pub struct Goals {
+    /// `(contact body, world pose of its frame)`.
+    pub bodies: Vec<(usize, [f64; 3])>,
+    /// World x of the centre of mass.
+    pub com_x: Option<f64>,
+}
+
 struct Residuals<'a> {
     sc: &'a Scenario,
     phase: &'a Phase,
     points: Vec<(usize, [f64; 2], f64)>,
+    goals: Goals,
 }
 
 impl Residuals<'_> {
-    /// Closure rows, clearance rows, and a last row holding the base angle (a posture
+    /// Hard rows: closure, then clearance.
+    fn n_hard(&self) -> usize {
+        3 * self.phase.stances.len() + self.points.len() * self.sc.surfaces.len()
+    }
+
+    /// Hard rows, then the soft rows: goals, and last the base angle (a posture
     /// preference, weighted only while pulling toward a natural posture).
     fn len(&self) -> usize {
-        3 * self.phase.stances.len() + self.points.len() * self.sc.surfaces.len() + 1
+        self.n_hard() + 3 * self.goals.bodies.len() + usize::from(self.goals.com_x.is_some()) + 1
     }
 
     /// Closure residuals, then one clearance row per (point, surface): the depth below
-    /// the required height (negative) or zero.
+    /// the required height (negative) or zero; then the goals.
     fn eval<S: Scalar>(&self, ws: &mut Workspace<S>, qj: &[S], q: &mut [S], out: &mut [S]) {
         let m = &self.sc.model;
         let nc = 3 * self.phase.stances.len();
@@ -100,6 +118,21 @@ impl Residuals<'_> {
                 };
                 k += 1;
             }
+        }
+        for &(body, target) in &self.goals.bodies {
+            let f = contact_frame(m, ws, body);
+            for a in 0..3 {
+                out[k] = f[a] - target[a];
+                k += 1;
+            }
+        }
+        if let Some(x) = self.goals.com_x {
+            let mut c = S::zero();
+            for (i, l) in m.links.iter().enumerate() {
+                c += ws.links[i].transform(l.com)[0] * l.mass;
+            }
+            out[k] = c * (1.0 / m.total_mass()) - x;
+            k += 1;
         }
         out[k] = q[2];
     }
@@ -125,6 +158,7 @@ pub fn solve_posture(sc: &Scenario, phase: &Phase, seed: Option<&[f64]>) -> Post
         sc,
         phase,
         points: clearance_points(sc, phase),
+        goals: Goals::default(),
     };
     let lo: Vec<f64> = m.joints.iter().map(|j| j.position[0]).collect();
     let hi: Vec<f64> = m.joints.iter().map(|j| j.position[1]).collect();
@@ -167,6 +201,27 @@ pub fn solve_posture(sc: &Scenario, phase: &Phase, seed: Option<&[f64]>) -> Post
     best.expect("at least one start")
 }
 
+/// A posture for `phase` near `seed` (joint angles) that meets `goals` as far as its
+/// stances and clearances allow: first the goals and a pull toward the seed, then the
+/// stances and clearances alone from there.
+pub fn shape_posture(sc: &Scenario, phase: &Phase, seed: &[f64], goals: Goals) -> Posture {
+    let m = &sc.model;
+    let res = Residuals {
+        sc,
+        phase,
+        points: clearance_points(sc, phase),
+        goals,
+    };
+    let lo: Vec<f64> = m.joints.iter().map(|j| j.position[0]).collect();
+    let hi: Vec<f64> = m.joints.iter().map(|j| j.position[1]).collect();
+    let mut solver = Lm::new(m, &res, lo, hi);
+    solver.goal_weight = 1.0;
+    let q1 = solver.run(seed, Some(seed), 1e-2, 100);
+    solver.goal_weight = 0.0;
+    let q2 = solver.run(&q1, None, 0.0, 200);
+    solver.posture(&q2)
+}
+
 struct Lm<'a, 'b> {
     res: &'a Residuals<'b>,
     lo: Vec<f64>,
@@ -177,6 +232,8 @@ struct Lm<'a, 'b> {
     qd: Vec<Dual<1>>,
     r: Vec<f64>,
     rd: Vec<Dual<1>>,
+    /// Weight of the goal rows (0: stances and clearances alone).
+    goal_weight: f64,
 }
 
 impl<'a, 'b> Lm<'a, 'b> {
@@ -191,6 +248,7 @@ impl<'a, 'b> Lm<'a, 'b> {
             qd: vec![Dual::cst(0.0); m.dof()],
             r: vec![0.0; res.len()],
             rd: vec![Dual::cst(0.0); res.len()],
+            goal_weight: 0.0,
         }
     }
 
@@ -228,9 +286,11 @@ impl<'a, 'b> Lm<'a, 'b> {
         let n = start.len();
         let mut q = start.to_vec();
         self.clamp(&mut q);
-        let last = self.res.len() - 1;
+        let (hard, last) = (self.res.n_hard(), self.res.len() - 1);
+        let goal = self.goal_weight;
         let cost = |r: &[f64], q: &[f64]| {
-            let mut c: f64 = r[..last].iter().map(|x| x * x).sum();
+            let mut c: f64 = r[..hard].iter().map(|x| x * x).sum();
+            c += goal * goal * r[hard..last].iter().map(|x| x * x).sum::<f64>();
             if let Some(nom) = nominal {
                 c += w
                     * w
@@ -250,6 +310,10 @@ impl<'a, 'b> Lm<'a, 'b> {
             let pref = if nominal.is_some() { w } else { 0.0 };
             r[last] *= pref;
             jac.row_mut(last).scale_mut(pref);
+            for k in hard..last {
+                r[k] *= goal;
+                jac.row_mut(k).scale_mut(goal);
+            }
             if nominal.is_none() && r.amax() < 1e-13 {
                 break;
             }
@@ -295,8 +359,8 @@ impl<'a, 'b> Lm<'a, 'b> {
         let r = self.residual(qj);
         let nc = 3 * self.res.phase.stances.len();
         let residual = r[..nc].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let last = r.len() - 1;
-        let clearance_violation = r[nc..last].iter().fold(0.0f64, |a, x| a.max(-x));
+        let hard = self.res.n_hard();
+        let clearance_violation = r[nc..hard].iter().fold(0.0f64, |a, x| a.max(-x));
         Posture {
             q: self.q.clone(),
             residual,

@@ -59,6 +59,7 @@ pub struct PlannerFile {
     pub forces: Option<ForceMode>,
     pub cost: Option<CostMode>,
     pub clearance: Option<f64>,
+    pub closure_tolerance: Option<f64>,
     pub max_iterations: Option<usize>,
     pub degree: Option<usize>,
     pub continuity: Option<usize>,
@@ -127,6 +128,9 @@ pub struct PlannerSettings {
     pub cost: CostMode,
     /// m, swing bodies above surfaces.
     pub clearance: f64,
+    /// m and rad: the closure residual's band over every interval of a multi-contact
+    /// phase (inequality rows beside the Taylor equalities; 0 turns the band off).
+    pub closure_tolerance: f64,
     pub max_iterations: usize,
     /// Degree of the joint (and base) B-splines: 3 or more so q̈ is continuous.
     pub degree: usize,
@@ -150,6 +154,7 @@ impl Default for PlannerSettings {
             forces: ForceMode::Computed,
             cost: CostMode::Torque,
             clearance: 0.01,
+            closure_tolerance: 5e-5,
             max_iterations: 1000,
             degree: 5,
             continuity: 2,
@@ -172,6 +177,7 @@ impl PlannerSettings {
             forces: Some(self.forces),
             cost: Some(self.cost),
             clearance: Some(self.clearance),
+            closure_tolerance: Some(self.closure_tolerance),
             max_iterations: Some(self.max_iterations),
             degree: Some(self.degree),
             continuity: Some(self.continuity),
@@ -193,6 +199,7 @@ impl PlannerSettings {
             forces: p.forces.unwrap_or(d.forces),
             cost: p.cost.unwrap_or(d.cost),
             clearance: p.clearance.unwrap_or(d.clearance),
+            closure_tolerance: p.closure_tolerance.unwrap_or(d.closure_tolerance),
             max_iterations: p.max_iterations.unwrap_or(d.max_iterations),
             degree: p.degree.unwrap_or(d.degree),
             continuity: p.continuity.unwrap_or(d.continuity),
@@ -241,6 +248,17 @@ impl PlannerSettings {
             return Err(err(
                 "clearance",
                 format!("must be >= 0 (m), got {}", s.clearance),
+            ));
+        }
+        finite(
+            file,
+            &format!("{prefix}closure_tolerance"),
+            &[s.closure_tolerance],
+        )?;
+        if s.closure_tolerance < 0.0 {
+            return Err(err(
+                "closure_tolerance",
+                format!("must be >= 0 (m, rad), got {}", s.closure_tolerance),
             ));
         }
         if !(3..=7).contains(&s.degree) {
@@ -580,6 +598,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         forces: o.forces.or(base.forces),
         cost: o.cost.or(base.cost),
         clearance: o.clearance.or(base.clearance),
+        closure_tolerance: o.closure_tolerance.or(base.closure_tolerance),
         max_iterations: o.max_iterations.or(base.max_iterations),
         degree: o.degree.or(base.degree),
         continuity: o.continuity.or(base.continuity),

@@ -5,7 +5,7 @@
 
 use super::motion::{At, Motion};
 use crate::model::kinematics::contact_frame;
-use crate::model::scenario::{BaseMode, ForceMode, Scenario};
+use crate::model::scenario::{BaseMode, ForceMode, Scenario, Transcription};
 use crate::scalar::{Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 
@@ -161,6 +161,53 @@ impl Continuous for Closure {
         out: &mut Vec<Taylor<S, N>>,
     ) {
         out.extend_from_slice(&m.closure[..3 * Self::bodies(sc, at.phase)]);
+    }
+}
+
+/// The closure residuals held within a band over the whole interval,
+/// `±(X^W_i − X^e_i) − tol ≤ 0` (m, rad), beside the Taylor equalities that zero them at
+/// the centre: those leave the spline coefficients beyond their order free, and the band
+/// keeps the residual small between the centres without over-determining the interval.
+pub struct ClosureBand;
+
+impl Continuous for ClosureBand {
+    const FAMILY: Family = Family::Closure;
+    const EQUALITY: bool = false;
+    fn labels(&self, sc: &Scenario, _: &ParamMap, phase: usize) -> Vec<String> {
+        if sc.planner.closure_tolerance <= 0.0 || sc.planner.transcription == Transcription::Grid {
+            return Vec::new();
+        }
+        sc.phases[phase].stances[..Closure::bodies(sc, phase)]
+            .iter()
+            .flat_map(|s| {
+                let n = &sc.model.contacts[s.body].name;
+                ["x", "y", "θ"].into_iter().flat_map(move |a| {
+                    [format!("{n} {a} band upper"), format!("{n} {a} band lower")]
+                })
+            })
+            .collect()
+    }
+    fn scale(&self, _: &Scenario) -> f64 {
+        // 1 cm: the remainder estimate's smoothing is 1e-4 of the scale, 1e-6 m, a few
+        // per cent of the default band. With the band itself as the unit it fell to
+        // 5e-9 m, below what the estimate missed on random motions (8.6e-8 m).
+        0.01
+    }
+    fn functions<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        at: At,
+        m: &Motion<S, N>,
+        out: &mut Vec<Taylor<S, N>>,
+    ) {
+        let tol = sc.planner.closure_tolerance;
+        if tol <= 0.0 || sc.planner.transcription == Transcription::Grid {
+            return;
+        }
+        for e in &m.closure[..3 * Closure::bodies(sc, at.phase)] {
+            out.push(*e - tol);
+            out.push(-*e - tol);
+        }
     }
 }
 

@@ -20,7 +20,8 @@ use crate::model::scenario::{BaseMode, CostMode, Scenario, Transcription};
 use crate::scalar::{Dual, Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 use families::{
-    frame_derivatives, Balance, Clearance, Closure, Continuous, Family, FrictionCone, TorqueLimits,
+    frame_derivatives, Balance, Clearance, Closure, ClosureBand, Continuous, Family, FrictionCone,
+    TorqueLimits,
 };
 use motion::{locals, At, Motion};
 use std::ops::Range;
@@ -153,6 +154,7 @@ struct Families<'a> {
     friction: FrictionCone,
     clearance: &'a Clearance,
     closure: Closure,
+    band: ClosureBand,
     balance: Balance,
 }
 
@@ -163,6 +165,7 @@ impl<'a> Families<'a> {
             friction: FrictionCone,
             clearance,
             closure: Closure,
+            band: ClosureBand,
             balance: Balance,
         }
     }
@@ -191,6 +194,7 @@ impl<'a> Families<'a> {
             one(&self.torque, sc, map, phase),
             one(&self.friction, sc, map, phase),
             one(self.clearance, sc, map, phase),
+            one(&self.band, sc, map, phase),
             one(&self.closure, sc, map, phase),
             one(&self.balance, sc, map, phase),
         ]
@@ -210,6 +214,7 @@ impl<'a> Families<'a> {
         self.torque.functions(sc, at, m, ineq);
         self.friction.functions(sc, at, m, ineq);
         self.clearance.functions(sc, at, m, ineq);
+        self.band.functions(sc, at, m, ineq);
         self.closure.functions(sc, at, m, eq);
         self.balance.functions(sc, at, m, eq);
     }
@@ -223,11 +228,9 @@ impl Problem {
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
         let fams = Families::new(&clearance);
-        // Taylor equalities: coefficients 0..N_eq at the centre, and the value at the
-        // interval's end (and, on a phase's first interval, at its start).
-        let per_fn = |equality: bool, interval: usize| match (st.transcription, equality) {
+        let per_fn = |equality: bool| match (st.transcription, equality) {
             (Transcription::Taylor, false) => st.taylor_order + 1,
-            (Transcription::Taylor, true) => st.equality_order + 2 + usize::from(interval == 0),
+            (Transcription::Taylor, true) => st.equality_order + 1,
             (Transcription::Grid, _) => st.grid_points,
         };
         for (k, ph) in sc.phases.iter().enumerate() {
@@ -241,7 +244,7 @@ impl Problem {
                             continue;
                         }
                         for l in labels {
-                            for r in 0..per_fn(*eq, i) {
+                            for r in 0..per_fn(*eq) {
                                 rows.push(RowInfo {
                                     family: *fam,
                                     equality: *eq,
@@ -543,7 +546,7 @@ impl Problem {
                             );
                         }
                         for h in &m.eq_long {
-                            equality_rows(h, half, st.equality_order, interval == 0, out);
+                            equality_rows(h, half, st.equality_order, out);
                         }
                     }
                     Transcription::Grid => {

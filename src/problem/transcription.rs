@@ -13,12 +13,22 @@
 //!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
 //!   (torques there swing by 150 N m within one interval: the force distribution's
 //!   series converge slowly); this estimate missed none;
-//! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0` and, so that the residual is held
-//!   where the centre's coefficients say least, `h(+w) = Σ ĉ_k = 0` at the interval's end
-//!   (and `h(−w)` on a phase's first interval). Without the end rows the walker's closure
-//!   residuals reached 5 mm at interval ends, and at a phase boundary, where the base is
-//!   computed from the next phase's stances, they became a jump the boundary conditions
-//!   could not absorb.
+//! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0` (the paper's definition).
+//!
+//! How many rows: the B-spline adds `degree − continuity` new coefficients per joint on
+//! each interval, and a closure residual (a function of the joints) has that freedom per
+//! interval in each of its directions. More equality rows than that over-determine the
+//! interval: a polynomial motion meets them only by barely moving, the linearised rows
+//! become nearly dependent (singular values 1e-5 to 1e-8 of the largest) and the solver
+//! stalls at closure residuals of millimetres. This kept every benchmark from converging
+//! with degree 5 and the value at each interval's end as a fifth row (5 rows against 3
+//! coefficients), and a square count (degree 7, 5 against 5) was just as ill-conditioned.
+//! Hence degree 7 by default and `N_eq + 1 = 4` rows per interval: one coefficient to
+//! spare, which a phase's last interval needs where the boundary also pins the residual
+//! (a body leaving at rest on its target). The spare coefficients would let the residual
+//! grow between the centres (8 mm, as the optimiser spends them on the cost), so the
+//! closure family also bounds the residual over the whole interval as an inequality
+//! (`|h| ≤ closure_tolerance`, Bernstein rows as above): a band does not over-determine.
 
 use crate::scalar::{Scalar, Taylor};
 
@@ -87,29 +97,17 @@ pub fn inequality_rows<S: Scalar, const N: usize>(
     }
 }
 
-/// The rows of an equality on one interval: `equality_order + 1` coefficients, the value
-/// at the end, and with `start` the value at the start.
+/// The rows of an equality on one interval: its first `order + 1` coefficients.
 pub fn equality_rows<S: Scalar, const N: usize>(
     h: &Taylor<S, N>,
     half_width: f64,
-    equality_order: usize,
-    start: bool,
+    order: usize,
     out: &mut Vec<S>,
 ) {
     let mut w = 1.0;
-    let (mut end, mut begin) = (S::zero(), S::zero());
-    for k in 0..N {
-        let c = h.c[k] * w;
-        if k <= equality_order {
-            out.push(c);
-        }
-        end += c;
-        begin += if k % 2 == 0 { c } else { -c };
+    for k in 0..=order.min(N - 1) {
+        out.push(h.c[k] * w);
         w *= half_width;
-    }
-    out.push(end);
-    if start {
-        out.push(begin);
     }
 }
 

@@ -336,14 +336,25 @@ pub fn solve<N: Nlp>(
             .fold(0.0f64, f64::max);
         if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
             mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
+        } else if accepted && violation(nlp, &cur.gs) <= st.feasibility_tol && lam_sat < mu / 20.0 {
+            // Feasible, and the penalty far above every multiplier: a penalty raised to
+            // get here (up to 1e9) now only amplifies round-off in the constraints
+            // (1e-10 × 1e9 outweighs the cost) and shrinks every step to nothing. Exact
+            // penalty needs μ above the multipliers only; come down towards them.
+            mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
         }
         let cur_viol = violation(nlp, &cur.gs);
         if cur_viol > st.feasibility_tol
             && slack > 0.0
             && (pred <= 1e-3 * (1.0 + merit.abs()) || radius < 1e-3)
         {
-            mu = (10.0 * mu).min(st.max_penalty);
-            radius = radius.max(1e-3);
+            let raised = (10.0 * mu).min(st.max_penalty);
+            // A stronger penalty changes the model, so the region may grow again; at the
+            // ceiling, regrowing it would only repeat the rejected steps forever.
+            if raised > mu {
+                radius = radius.max(1e-3);
+            }
+            mu = raised;
         }
         let rec = record(
             it,

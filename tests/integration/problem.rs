@@ -629,10 +629,11 @@ fn rejected_alternatives_reduce_to_the_method() {
     }
 }
 
-/// The Taylor equality rows: coefficients at the centre, then the value at the
-/// interval's end (and at a phase's start) — against the residual evaluated there.
+/// The Taylor equality rows are the residual's scaled coefficients at the interval's
+/// centre, `c_k w^k` for `k ≤ N_eq`, checked against the residual's derivatives by
+/// central differences in time.
 #[test]
-fn equality_end_rows_are_the_residual_at_the_interval_ends() {
+fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let p = random_p(&pb, 12);
     let ev = pb.evaluate(&p, false);
@@ -646,37 +647,40 @@ fn equality_end_rows_are_the_residual_at_the_interval_ends() {
         if eq_rows.is_empty() {
             continue;
         }
-        let per = neq + 2 + usize::from(interval == 0);
+        let per = neq + 1;
         assert_eq!(eq_rows.len() % per, 0);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
-        let (_, at_end) = pb.functions_at(
-            &p,
-            At {
-                phase,
-                interval,
-                s0: s1,
-                half: 0.0,
-            },
-        );
-        let (_, at_start) = pb.functions_at(
-            &p,
-            At {
-                phase,
-                interval,
-                s0,
-                half: 0.0,
-            },
-        );
+        let (c, w) = (0.5 * (s0 + s1), 0.5 * (s1 - s0));
+        let h = 1e-3 * w;
+        let value = |s: f64| {
+            pb.functions_at(
+                &p,
+                At {
+                    phase,
+                    interval,
+                    s0: s,
+                    half: 0.0,
+                },
+            )
+            .1
+        };
+        let (m, z, pl) = (value(c - h), value(c), value(c + h));
         for f in 0..eq_rows.len() / per {
-            let end_row = ev.values[eq_rows[f * per + neq + 1]];
+            let row = |k: usize| ev.values[eq_rows[f * per + k]];
+            assert!((row(0) - z[f]).abs() < 1e-9, "value {} vs {}", row(0), z[f]);
+            let d1 = (pl[f] - m[f]) / (2.0 * h) * w;
             assert!(
-                (end_row - at_end[f]).abs() < 1e-6,
-                "phase {phase} interval {interval} fn {f}: {end_row} vs {}",
-                at_end[f]
+                (row(1) - d1).abs() < 1e-6 * (1.0 + d1.abs()),
+                "{} vs {d1}",
+                row(1)
             );
-            if interval == 0 {
-                let start_row = ev.values[eq_rows[f * per + neq + 2]];
-                assert!((start_row - at_start[f]).abs() < 1e-6);
+            if neq >= 2 {
+                let d2 = (pl[f] - 2.0 * z[f] + m[f]) / (h * h) * w * w / 2.0;
+                assert!(
+                    (row(2) - d2).abs() < 1e-4 * (1.0 + d2.abs()),
+                    "{} vs {d2}",
+                    row(2)
+                );
             }
             checked += 1;
         }
