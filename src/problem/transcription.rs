@@ -5,10 +5,10 @@
 //! `ĉ_k = c_k w^k`. Then
 //! - an inequality `g ≤ 0` becomes the `K + 1` rows `b_i + R ≤ 0`, where `b_i` are the
 //!   Bernstein coefficients of the order-K polynomial on `[−1, 1]` (which bound it from
-//!   above: the polynomial is their convex combination) and `R = |ĉ_{K+1}| + 2|ĉ_{K+2}|`
-//!   is the neglected tail at the interval's ends if the coefficients after K + 1 decay
-//!   at least geometrically with ratio 1/2 (`|x|` smoothed near zero so the rows stay
-//!   differentiable). `R` is an **estimate** of the truncation error, not a rigorous
+//!   above: the polynomial is their convex combination) and `R = √2 ‖(ĉ_{K+1}, 2ĉ_{K+2})‖
+//!   ≥ |ĉ_{K+1}| + 2|ĉ_{K+2}|`, the neglected tail at the interval's ends if the
+//!   coefficients after K + 1 decay at least geometrically with ratio 1/2 (smoothed by
+//!   ε near zero so the rows stay differentiable). `R` is an **estimate** of the truncation error, not a rigorous
 //!   bound, and the dense verifier measures what it misses. On smooth random motions the
 //!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
 //!   (torques there swing by 150 N m within one interval: the force distribution's
@@ -80,11 +80,17 @@ pub fn inequality_rows<S: Scalar, const N: usize>(
         scaled[k] = g.c[k] * w;
         w *= half_width;
     }
-    let smooth_abs = |x: S| (x * x + eps * eps).sqrt();
-    let mut remainder = S::zero();
+    // |a| + 2|b| ≤ √2 ‖(a, 2b)‖ (Cauchy-Schwarz): one square root whose only kink is
+    // where both terms vanish at once, instead of a kink wherever either changes sign.
+    // Those kinks (|x| smoothed over ε) made the rows' derivatives change twentyfold
+    // within 1e-4 of a control point, and the solver's trust region collapse to 1e-7.
+    let mut sq = S::zero();
     for (i, k) in (order + 1..(order + 3).min(N)).enumerate() {
-        remainder += smooth_abs(scaled[k]) * (1.0 + i as f64);
+        let t = scaled[k] * (1.0 + i as f64);
+        sq += t * t;
     }
+    // 3ε at zero, as the sum of the two smoothed terms had: the estimate's floor.
+    let remainder = (sq * 2.0 + 9.0 * eps * eps).sqrt();
     for i in 0..n {
         let mut b = remainder;
         for k in 0..n {

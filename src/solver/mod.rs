@@ -252,7 +252,7 @@ pub fn solve<N: Nlp>(
         // Stationarity of the scaled KKT system at the current point.
         let stationarity = stationarity(nlp, &cur, &lam, &scale, &lo, &hi);
         if trace() {
-            eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} f {} lam {:?}", cur.ev.f, &lam[..lam.len().min(3)]);
+            eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} f {} mu {mu:.1e} radius {radius:.1e}", cur.ev.f);
         }
         let converged = viol <= st.feasibility_tol
             && (pred <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10)

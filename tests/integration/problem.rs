@@ -527,14 +527,38 @@ fn jacobians_match_central_differences() {
                     rcol[r] += v;
                 }
             }
+            // Where the step is too coarse for a row (the remainder's smoothed |x| turns
+            // within 1e-4 of a control point on violent random motions), refine it
+            // tenfold until the differences at h and h/2 agree, down to h·1e-3.
+            let row_fd = |r: usize, h: f64| -> (f64, f64) {
+                let at = |k: f64| {
+                    let mut pp = p.clone();
+                    pp[c] += k * h;
+                    pb.evaluate(&pp, false).values[r]
+                };
+                let (a1, am1, a2, am2, ah, amh) =
+                    (at(1.0), at(-1.0), at(2.0), at(-2.0), at(0.5), at(-0.5));
+                let fd_h = (8.0 * (a1 - am1) - (a2 - am2)) / (12.0 * h);
+                let fd = (8.0 * (ah - amh) - (a1 - am1)) / (6.0 * h);
+                (fd_h, fd)
+            };
             for r in 0..n_rows {
                 let fd_h = fd4(&e1.values, &em1.values, &e2.values, &em2.values, r, h);
                 let fd = fd4(&h1.values, &hm1.values, &e1.values, &em1.values, r, h / 2.0);
                 // Beyond the relative tolerance, allow what the differences themselves
                 // get wrong: their change with the step and their round-off floor.
-                let floor = 2.0 * (fd - fd_h).abs() + 1e-14 * ev.values[r].abs() / h;
-                let err =
-                    ((col[r] - fd).abs() - floor).max(0.0) / (1.0 + fd.abs().max(col[r].abs()));
+                let error = |fd: f64, fd_h: f64, h: f64| {
+                    let floor = 2.0 * (fd - fd_h).abs() + 1e-14 * ev.values[r].abs() / h;
+                    ((col[r] - fd).abs() - floor).max(0.0) / (1.0 + fd.abs().max(col[r].abs()))
+                };
+                let mut err = error(fd, fd_h, h);
+                let (mut fd, mut hh) = (fd, h);
+                while err >= 1e-6 && hh > h * 2e-3 {
+                    hh *= 0.1;
+                    let (a, b) = row_fd(r, hh);
+                    fd = b;
+                    err = error(b, a, hh);
+                }
                 worst = worst.max(err);
                 assert!(
                     err < 1e-6,
