@@ -156,7 +156,7 @@ impl Default for PlannerSettings {
             clearance: 0.01,
             closure_tolerance: 5e-5,
             max_iterations: 1000,
-            degree: 7,
+            degree: 5,
             continuity: 2,
             force_degree: 3,
         }

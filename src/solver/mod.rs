@@ -12,8 +12,8 @@
 //! Tolerances (on constraints scaled by their units, see [`Nlp::row_scale`]):
 //! converged when the largest scaled violation is at most `feasibility_tol`, the step
 //! predicts a merit decrease of at most `optimality_tol · (1 + |f|)` and the scaled
-//! stationarity residual `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞)` with the QP's multipliers is
-//! at most `stationarity_tol`.
+//! stationarity residual `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` with the QP's
+//! multipliers is at most `stationarity_tol`.
 
 pub mod bfgs;
 pub mod qp;
@@ -646,8 +646,12 @@ fn stationarity<N: Nlp>(
 ) -> f64 {
     let n = nlp.n();
     let mut r = cur.ev.grad.clone();
+    let mut jl = vec![0.0; n];
     for &(row, c, v) in &cur.ev.jac {
-        r[c] += lam[row] * v * scale[row];
+        jl[c] += lam[row] * v * scale[row];
+    }
+    for i in 0..n {
+        r[i] += jl[i];
     }
     // Active bounds absorb the residual of the right sign.
     for i in 0..n {
@@ -657,8 +661,12 @@ fn stationarity<N: Nlp>(
             r[i] = 0.0;
         }
     }
+    // Relative to the larger of the two terms that must cancel: their sum can be no
+    // more accurate than the QP's multipliers times the Jacobian (with degree-7 splines
+    // entries reach 1e3-1e4, and a converged balance plan read 1e-5 against ∇f alone).
     let gmax = cur.ev.grad.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / gmax
+    let jmax = jl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / gmax.max(jmax)
 }
 
 fn update_bfgs<N: Nlp>(
