@@ -170,26 +170,29 @@ impl Continuous for Closure {
 /// keeps the residual small between the centres without over-determining the interval.
 pub struct ClosureBand;
 
+impl ClosureBand {
+    /// A band of zero is off, and the grid transcription samples the equalities instead.
+    fn on(sc: &Scenario) -> bool {
+        sc.planner.closure_tolerance > 0.0 && sc.planner.transcription == Transcription::Taylor
+    }
+}
+
 impl Continuous for ClosureBand {
     const FAMILY: Family = Family::Closure;
     const EQUALITY: bool = false;
-    fn labels(&self, sc: &Scenario, _: &ParamMap, phase: usize) -> Vec<String> {
-        if sc.planner.closure_tolerance <= 0.0 || sc.planner.transcription == Transcription::Grid {
+    fn labels(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<String> {
+        if !Self::on(sc) {
             return Vec::new();
         }
-        sc.phases[phase].stances[..Closure::bodies(sc, phase)]
-            .iter()
-            .flat_map(|s| {
-                let n = &sc.model.contacts[s.body].name;
-                ["x", "y", "θ"].into_iter().flat_map(move |a| {
-                    [format!("{n} {a} band upper"), format!("{n} {a} band lower")]
-                })
-            })
+        Closure
+            .labels(sc, map, phase)
+            .into_iter()
+            .flat_map(|l| [format!("{l} band upper"), format!("{l} band lower")])
             .collect()
     }
     fn scale(&self, _: &Scenario) -> f64 {
-        // 1 cm: the remainder estimate's smoothing is 1e-4 of the scale, 1e-6 m, a few
-        // per cent of the default band. With the band itself as the unit it fell to
+        // 1 cm: the remainder estimate's floor is 3e-4 of the scale, 3e-6 m, 6 % of the
+        // default band. With the band itself as the unit it fell to
         // 5e-9 m, below what the estimate missed on random motions (8.6e-8 m).
         0.01
     }
@@ -201,7 +204,7 @@ impl Continuous for ClosureBand {
         out: &mut Vec<Taylor<S, N>>,
     ) {
         let tol = sc.planner.closure_tolerance;
-        if tol <= 0.0 || sc.planner.transcription == Transcription::Grid {
+        if !Self::on(sc) {
             return;
         }
         for e in &m.closure[..3 * Closure::bodies(sc, at.phase)] {
