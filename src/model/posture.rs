@@ -2,6 +2,7 @@
 //! METHOD.md §4) that meets every stance of the phase within the joint bounds and
 //! keeps the other bodies above the surfaces. `check` solves one per phase.
 
+use super::dynamics::center_of_mass;
 use super::kinematics::contact_frame;
 use super::robot::Model;
 use super::scenario::{Phase, Scenario};
@@ -127,11 +128,7 @@ impl Residuals<'_> {
             }
         }
         if let Some(x) = self.goals.com_x {
-            let mut c = S::zero();
-            for (i, l) in m.links.iter().enumerate() {
-                c += ws.links[i].transform(l.com)[0] * l.mass;
-            }
-            out[k] = c * (1.0 / m.total_mass()) - x;
+            out[k] = center_of_mass(m, ws)[0] - x;
             k += 1;
         }
         out[k] = q[2];
@@ -160,8 +157,7 @@ pub fn solve_posture(sc: &Scenario, phase: &Phase, seed: Option<&[f64]>) -> Post
         points: clearance_points(sc, phase),
         goals: Goals::default(),
     };
-    let lo: Vec<f64> = m.joints.iter().map(|j| j.position[0]).collect();
-    let hi: Vec<f64> = m.joints.iter().map(|j| j.position[1]).collect();
+    let (lo, hi) = joint_bounds(m);
     let nominal: Vec<f64> = (0..n)
         .map(|j| {
             let margin = 0.1 * (hi[j] - lo[j]);
@@ -212,14 +208,21 @@ pub fn shape_posture(sc: &Scenario, phase: &Phase, seed: &[f64], goals: Goals) -
         points: clearance_points(sc, phase),
         goals,
     };
-    let lo: Vec<f64> = m.joints.iter().map(|j| j.position[0]).collect();
-    let hi: Vec<f64> = m.joints.iter().map(|j| j.position[1]).collect();
+    let (lo, hi) = joint_bounds(m);
     let mut solver = Lm::new(m, &res, lo, hi);
     solver.goal_weight = 1.0;
     let q1 = solver.run(seed, Some(seed), 1e-2, 100);
     solver.goal_weight = 0.0;
     let q2 = solver.run(&q1, None, 0.0, 200);
     solver.posture(&q2)
+}
+
+/// Lower and upper joint position limits.
+fn joint_bounds(m: &Model) -> (Vec<f64>, Vec<f64>) {
+    m.joints
+        .iter()
+        .map(|j| (j.position[0], j.position[1]))
+        .unzip()
 }
 
 struct Lm<'a, 'b> {

@@ -1,6 +1,7 @@
 //! Initial guesses for P.
 
 use super::Problem;
+use crate::model::dynamics::center_of_mass;
 use crate::model::kinematics::{contact_frame, forward_kinematics};
 use crate::model::posture::{shape_posture, solve_posture, Goals};
 use crate::model::scenario::{BaseMode, Stance};
@@ -202,11 +203,5 @@ fn support_x(sc: &Scenario, s: &Stance) -> (f64, f64) {
 
 fn com_x(m: &Model, ws: &mut Workspace<f64>, q: &[f64]) -> f64 {
     forward_kinematics(m, ws, q);
-    let c: f64 = m
-        .links
-        .iter()
-        .enumerate()
-        .map(|(i, l)| ws.links[i].transform(l.com)[0] * l.mass)
-        .sum();
-    c / m.total_mass()
+    center_of_mass(m, ws)[0]
 }
