@@ -13,6 +13,8 @@ pub const VERIFY_SAMPLES: usize = 201;
 pub struct PlanResult {
     pub problem: Problem,
     pub init: Init,
+    /// The plan file the solve started from instead of `init`, if any.
+    pub warm_start: Option<String>,
     pub solve: SolveResult,
     pub verification: Verification,
 }
@@ -23,13 +25,34 @@ impl PlanResult {
     }
 }
 
+/// Plans `sc` from the initial guess `init`, or from the parameters of the plan file
+/// `warm` (which must have been planned with the same phases and spline settings).
 pub fn plan(
     sc: Scenario,
     init: Init,
+    warm: Option<&std::path::Path>,
     progress: impl FnMut(&Iteration) -> bool,
 ) -> crate::error::Result<PlanResult> {
     let problem = Problem::new(sc)?;
-    let x0 = problem.initial_guess(init);
+    let x0 = match warm {
+        None => problem.initial_guess(init),
+        Some(path) => {
+            let (pf, _) = PlanFile::load(path)?;
+            let n = problem.n_params();
+            if pf.parameters.len() != n {
+                return Err(crate::error::Error::input(
+                    &path.display().to_string(),
+                    "parameters",
+                    format!(
+                        "has {} values, but this scenario with these planner settings has {n} \
+                         parameters (same phases, degree and continuity needed)",
+                        pf.parameters.len()
+                    ),
+                ));
+            }
+            pf.parameters
+        }
+    };
     let settings = Settings {
         max_iterations: problem.sc.planner.max_iterations,
         ..Default::default()
@@ -45,6 +68,7 @@ pub fn plan(
     Ok(PlanResult {
         problem,
         init,
+        warm_start: warm.map(|p| p.display().to_string()),
         solve,
         verification,
     })

@@ -233,8 +233,15 @@ pub struct Outcome {
     pub error: Option<String>,
 }
 
-/// Runs one experiment with a wall-clock budget (s).
-pub fn run_one(root: &Path, run: &Run, budget: f64, stop: &dyn Fn() -> bool) -> Outcome {
+/// Runs one experiment with a wall-clock budget (s); Table IV runs are also replayed
+/// when `replay` is set.
+pub fn run_one(
+    root: &Path,
+    run: &Run,
+    budget: f64,
+    replay: bool,
+    stop: &dyn Fn() -> bool,
+) -> Outcome {
     let mut o = Outcome {
         run: run.clone(),
         status: "error".into(),
@@ -270,7 +277,7 @@ pub fn run_one(root: &Path, run: &Run, budget: f64, stop: &dyn Fn() -> bool) -> 
     };
     let clock = Instant::now();
     let mut out_of_time = false;
-    let result = plan(sc, Init::Posture, |it| {
+    let result = plan(sc, Init::Posture, None, |it| {
         out_of_time = it.seconds > budget;
         !out_of_time && !stop()
     });
@@ -297,7 +304,7 @@ pub fn run_one(root: &Path, run: &Run, budget: f64, stop: &dyn Fn() -> bool) -> 
     o.closure_position = r.verification.closure_position.violation;
     o.closure_angle = r.verification.closure_angle.violation;
     o.solver_violation = r.solve.violation;
-    if run.table == Table::IV {
+    if replay && run.table == Table::IV {
         let rp = run_replays(
             &r.problem,
             &r.solve.x,

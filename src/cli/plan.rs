@@ -48,7 +48,7 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
         }
         !super::interrupted()
     };
-    let result = plan(sc, args.init, show)?;
+    let result = plan(sc, args.init, args.warm_start.as_deref(), show)?;
     let out = args
         .output
         .clone()
@@ -133,7 +133,7 @@ pub fn save_plan(r: &PlanResult, out: &Path) -> Result<(), Error> {
 pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
     let v = &r.verification;
     let sc = &r.problem.sc;
-    json!({
+    let mut summary = json!({
         "scenario": sc.name,
         "status": r.status().name(),
         "iterations": r.solve.iterations,
@@ -167,7 +167,11 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
             "cost": v.cost,
             "duration": v.duration,
         }
-    })
+    });
+    if let Some(w) = &r.warm_start {
+        summary["warm_start"] = json!(w);
+    }
+    summary
 }
 
 fn print_summary(r: &PlanResult, out: &Path) {

@@ -53,7 +53,7 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
                 r.label
             );
         }
-        let o = run_one(root, r, args.budget, &super::interrupted);
+        let o = run_one(root, r, args.budget, true, &super::interrupted);
         if !args.out.quiet {
             eprintln!(
                 "{} after {} iterations, {:.1} s (total {:.0} s)",

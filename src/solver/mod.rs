@@ -1,19 +1,26 @@
-//! Sequential convex programming for the motion NLP (METHOD.md §8): an ℓ1 exact-penalty
-//! merit with elastic slacks and a trust region (TrajOpt-style), convex QP subproblems
-//! solved by Clarabel.
+//! Sequential convex programming for the motion NLP (METHOD.md §8): a trust-region
+//! filter SQP (Fletcher, Leyffer & Toint) whose convex QP subproblems, with elastic
+//! slacks on the violated rows, are solved by Clarabel.
 //!
 //! Why this globalisation: the elastic subproblem is feasible at every iterate, however
 //! inconsistent the linearised constraints (the paper's zero initial guess is far from
 //! feasible), and the trust region bounds the step where a linearisation of sin/cos
-//! kinematics stops being trustworthy. The model Hessian is the cost's Gauss-Newton
-//! matrix plus a partitioned damped BFGS approximation of the constraints' curvature
-//! (one small block per interval): a cost-only model converges only linearly.
+//! kinematics stops being trustworthy. Steps are accepted by a filter of (violation,
+//! cost) pairs rather than by an ℓ1 merit: with the merit, the penalty had to exceed
+//! the multipliers (10²-10⁴ here), and the constraints' curvature times that penalty
+//! then rejected every step longer than ~1e-5, so feasible iterates crawled (walk
+//! stopped at a cost 1.7× that of the filter's after the same iterations). The penalty
+//! survives only as the QP's weight on its slacks. The model Hessian is the cost's
+//! Gauss-Newton matrix plus a partitioned damped BFGS approximation of the
+//! constraints' curvature (one small block per interval): a cost-only model converges
+//! only linearly.
 //!
 //! Tolerances (on constraints scaled by their units, see [`Nlp::row_scale`]):
-//! converged when the largest scaled violation is at most `feasibility_tol`, the step
-//! predicts a merit decrease of at most `optimality_tol · (1 + |f|)` and the scaled
-//! stationarity residual `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` with the QP's
-//! multipliers is at most `stationarity_tol`.
+//! converged when the largest scaled violation is at most `feasibility_tol`, the QP
+//! predicts a cost change of at most `optimality_tol · (1 + |f|)` (or a step under
+//! 1e-10) and the scaled stationarity residual
+//! `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` with the QP's multipliers is at most
+//! `stationarity_tol`.
 
 pub mod bfgs;
 pub mod qp;
@@ -207,29 +214,64 @@ pub fn solve<N: Nlp>(
     if !finite(&cur) {
         return finish(nlp, cur, Status::Failed, 0, start, history);
     }
+    use clarabel::solver::SolverStatus as S;
     let mut stalled = 0;
+    let mut last_step = st.initial_radius;
+    // The filter: (violation, cost) pairs no later iterate may be dominated by.
+    let mut filter: Vec<(f64, f64)> = Vec::new();
+    let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
     for it in 0..st.max_iterations {
         iterations = it + 1;
         let viol = violation(nlp, &cur.gs);
         let merit = cur.ev.f + mu * penalty_sum(nlp, &cur.gs);
         // ---- the elastic trust-region QP in (d, t, s⁺, s⁻)
         let t_build = Instant::now();
-        let (qp, map) = build_qp(nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu);
+        // Rows far from active are left out of the QP (at radius 2 all 14 000 of walk's
+        // were in, and a solve took 4 s); the reach is a few times the last step, and any
+        // row left out that the step's linearisation violates is put back and re-solved.
+        let reach = radius.min((4.0 * last_step).max(1e-3));
+        let mut forced = vec![false; m];
+        let (mut qp, mut map) = build_qp(
+            nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
+        );
         let t_solve = Instant::now();
-        let sol = qp.solve();
+        let mut sol = qp.solve();
+        for _ in 0..3 {
+            if !matches!(sol.status, S::Solved | S::AlmostSolved) {
+                break;
+            }
+            let missed = missed_rows(&cur, &map, &sol.x[..n], &scale, &eq, &mut forced);
+            if missed == 0 {
+                break;
+            }
+            if trace() {
+                eprintln!("  {missed} rows left out were violated by the step; re-solving");
+            }
+            (qp, map) = build_qp(
+                nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
+            );
+            sol = qp.solve();
+        }
         if trace() {
             eprintln!(
-                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms",
+                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms, {} ip iterations{}",
                 qp.n,
                 qp.b_eq.len(),
                 qp.b_in.len(),
                 qp.p.len(),
                 (t_solve - t_build).as_secs_f64() * 1e3,
-                t_solve.elapsed().as_secs_f64() * 1e3
+                t_solve.elapsed().as_secs_f64() * 1e3,
+                sol.iterations,
+                if sol.retried { " (retried)" } else { "" }
             );
         }
-        use clarabel::solver::SolverStatus as S;
         if !matches!(sol.status, S::Solved | S::AlmostSolved) {
+            if trace() {
+                eprintln!(
+                    "  qp failed: {:?} at radius {radius:.1e}, penalty {mu:.1e}",
+                    sol.status
+                );
+            }
             radius *= 0.25;
             if radius < 1e-12 {
                 status = Status::Failed;
@@ -248,14 +290,14 @@ pub fn solve<N: Nlp>(
                 sol.z_in[map.in_pos[k]]
             };
         }
-        let pred = predicted_reduction(nlp, &cur, &qp, &sol.x, mu);
+        let pred = model_cost_reduction(&cur, &qp, &sol.x, n);
         // Stationarity of the scaled KKT system at the current point.
         let stationarity = stationarity(nlp, &cur, &lam, &scale, &lo, &hi);
         if trace() {
             eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} f {} mu {mu:.1e} radius {radius:.1e}", cur.ev.f);
         }
         let converged = viol <= st.feasibility_tol
-            && (pred <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10)
+            && (pred.abs() <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10)
             && stationarity <= st.stationarity_tol;
         if converged {
             status = Status::Converged;
@@ -264,70 +306,140 @@ pub fn solve<N: Nlp>(
             history.push(rec);
             break;
         }
+        let theta = penalty_sum(nlp, &cur.gs);
+        let dq = model_cost_reduction(&cur, &qp, &sol.x, n);
+        let slack = map.slack_sum(&sol.x);
+        // Filter switching rule (Fletcher, Leyffer & Toint): a step that promises a cost
+        // decrease large against the violation is judged on the cost (f-type); otherwise
+        // it is a feasibility step (h-type) and its start joins the filter.
+        let f_type = dq > 0.0 && dq >= SWITCH_KAPPA * theta * theta;
+        let judge = |t: &Point| -> Option<(f64, f64)> {
+            if !finite(t) {
+                return None;
+            }
+            let th = penalty_sum(nlp, &t.gs);
+            let ok = th <= theta_max
+                && acceptable(&filter, (th, t.ev.f))
+                && acceptable(&[(theta, cur.ev.f)], (th, t.ev.f))
+                && (!f_type || cur.ev.f - t.ev.f >= SIGMA * dq);
+            ok.then_some((th, cur.ev.f - t.ev.f))
+        };
         let trial_x: Vec<f64> = (0..n)
             .map(|i| (cur.x[i] + d[i]).clamp(lo[i], hi[i]))
             .collect();
         let mut trial = at(trial_x, false);
-        let mut trial_merit = trial.ev.f + mu * penalty_sum(nlp, &trial.gs);
-        let mut actual = merit - trial_merit;
-        let mut rho = if pred > 0.0 { actual / pred } else { -1.0 };
+        if trace() {
+            trace_split(nlp, &cur, &trial, &qp, &sol.x, mu);
+        }
+        let mut verdict = judge(&trial);
         let mut step = step;
-        if !(finite(&trial) && rho > 0.1 && actual > 0.0) && finite(&trial) {
-            // Second-order correction (Nocedal & Wright §18.3): the linearisation missed
-            // the constraints' curvature along d (the Maratos effect of the ℓ1 merit);
-            // re-solve with the constraints' constant terms taken at x + d, shifted back.
-            let shifted: Vec<f64> = linear_shift(&cur, &trial, d, &scale);
-            let soc_point = Point {
-                x: cur.x.clone(),
+        if verdict.is_none() && finite(&trial) && penalty_sum(nlp, &trial.gs) > theta {
+            // Second-order correction: the linearisation missed the constraints'
+            // curvature along d (the Maratos effect). Project x + d back onto the
+            // linearised constraints with the smallest step p: g(x+d) + J(x) p ≤ 0 (= 0),
+            // min ½‖p‖². A re-solve of the step's own QP with shifted constants (Nocedal
+            // & Wright §18.3) re-optimised the cost as well: confined to the region it
+            // removed only 3-5× of the violation on walk, and with a larger region it
+            // took a longer step instead.
+            let proj_point = Point {
+                x: trial.x.clone(),
                 ev: NlpEval {
+                    f: 0.0,
+                    grad: vec![0.0; n],
                     g: Vec::new(),
-                    ..cur.ev.clone()
+                    jac: cur.ev.jac.clone(),
+                    hess: (0..n).map(|i| (i, i, 1.0)).collect(),
                 },
-                gs: shifted,
+                gs: trial.gs.clone(),
             };
-            let (qp2, _) = build_qp(nlp, &soc_point, &blocks, &eq, &scale, &lo, &hi, radius, mu);
+            let (qp2, _) = build_qp(
+                nlp,
+                &proj_point,
+                &[],
+                &eq,
+                &scale,
+                &lo,
+                &hi,
+                radius,
+                mu,
+                reach,
+                &forced,
+            );
             let sol2 = qp2.solve();
             if matches!(sol2.status, S::Solved | S::AlmostSolved) {
                 let x2: Vec<f64> = (0..n)
-                    .map(|i| (cur.x[i] + sol2.x[i]).clamp(lo[i], hi[i]))
+                    .map(|i| (trial.x[i] + sol2.x[i]).clamp(lo[i], hi[i]))
                     .collect();
                 let t2 = at(x2, false);
-                let m2 = t2.ev.f + mu * penalty_sum(nlp, &t2.gs);
-                if finite(&t2) && merit - m2 > 0.1 * pred && m2 < trial_merit {
-                    step = sol2.x[..n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                    trial = t2;
-                    trial_merit = m2;
-                    actual = merit - trial_merit;
-                    rho = actual / pred;
+                if trace() {
+                    eprintln!(
+                        "  soc: violation {:.3e} -> {:.3e}, cost change {:.3e}",
+                        penalty_sum(nlp, &trial.gs),
+                        penalty_sum(nlp, &t2.gs),
+                        t2.ev.f - cur.ev.f
+                    );
                 }
+                if let Some(v) = judge(&t2) {
+                    step = (0..n).fold(0.0f64, |a, i| a.max((t2.x[i] - cur.x[i]).abs()));
+                    trial = t2;
+                    verdict = Some(v);
+                }
+            } else if trace() {
+                eprintln!("  soc qp: {:?}", sol2.status);
             }
         }
-        let accepted = finite(&trial) && rho > 0.1 && actual > 0.0;
-        if accepted {
+        let accepted = verdict.is_some();
+        if let Some((th_new, actual)) = verdict {
+            // The violation's ceiling comes down with the iterates (to ten times the
+            // violation just reached, never below THETA_FLOOR): with the initial ceiling
+            // kept, walk's iterates traded violation for cost until rows were off by 2.5
+            // units, since every step that lowers the cost passes the filter.
+            theta_max = theta_max.min((10.0 * th_new).max(THETA_FLOOR));
+            if !f_type {
+                add_to_filter(&mut filter, (theta, cur.ev.f));
+            }
+            // How well the model predicted what the step was judged on.
+            let rho = if f_type {
+                actual / dq
+            } else {
+                (theta - th_new) / (theta - slack).max(1e-300)
+            };
             let t_eval = Instant::now();
             let next = at(trial.x, true);
             if trace() {
                 eprintln!(
-                    "  eval with derivatives {:.0} ms",
+                    "  {} step, rho {rho:.2}; eval with derivatives {:.0} ms",
+                    if f_type { "f-type" } else { "h-type" },
                     t_eval.elapsed().as_secs_f64() * 1e3
                 );
             }
-            update_bfgs(nlp, &mut blocks, &cur, &next, &lam, &scale, learn_cost);
+            // An elastic row's multiplier is the penalty itself (up to 1e9), not a
+            // curvature weight: clipped to the largest multiplier of a row the QP met.
+            // Unclipped, walk's BFGS blocks grew to 1e8 × the cost's curvature and the
+            // steps shrank to 1e-9.
+            let cap = map
+                .rows
+                .iter()
+                .map(|&r| lam[r].abs())
+                .filter(|l| *l < 0.99 * mu)
+                .fold(0.0f64, f64::max);
+            let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-cap, cap)).collect();
+            update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost);
             if rho > 0.5 && step > 0.5 * radius {
                 radius = (2.0 * radius).min(st.max_radius);
             }
             cur = next;
             stalled = 0;
+            last_step = step;
         } else {
-            radius *= if rho > 0.0 { 0.5 } else { 0.25 };
+            radius *= 0.25;
             stalled += 1;
         }
         lambda = lam;
-        // Exact penalty needs μ above the multipliers of the rows the step satisfies
-        // (an elastic row's multiplier is μ itself and says nothing). When the step
-        // model has converged with the constraints still violated, the penalty is too
-        // weak: raise it (TrajOpt's outer loop).
-        let slack = map.slack_sum(&sol.x);
+        // The penalty only weighs the QP's elastic slacks (acceptance is the filter's):
+        // it must stay above the multipliers of the rows the step satisfies (an elastic
+        // row's multiplier is μ itself and says nothing), or the QP trades those rows
+        // for cost. It is raised tenfold when the QP leaves more than half the violation.
         let lam_sat = map
             .rows
             .iter()
@@ -336,23 +448,20 @@ pub fn solve<N: Nlp>(
             .fold(0.0f64, f64::max);
         if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
             mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
-        } else if accepted && violation(nlp, &cur.gs) <= st.feasibility_tol && lam_sat < mu / 20.0 {
-            // Feasible, and the penalty far above every multiplier: a penalty raised to
-            // get here (up to 1e9) now only amplifies round-off in the constraints
-            // (1e-10 × 1e9 outweighs the cost) and shrinks every step to nothing. Exact
-            // penalty needs μ above the multipliers only; come down towards them.
-            mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
         }
         let cur_viol = violation(nlp, &cur.gs);
-        if cur_viol > st.feasibility_tol
-            && slack > 0.0
-            && (pred <= 1e-3 * (1.0 + merit.abs()) || radius < 1e-3)
-        {
+        if slack <= st.feasibility_tol && lam_sat < mu / 20.0 {
+            // The QP met every linearised row with multipliers far below the penalty,
+            // which then only worsens its conditioning (at 1e6 most solves needed the
+            // robust retry).
+            mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
+        }
+        if cur_viol > st.feasibility_tol && slack > st.feasibility_tol && slack > 0.5 * theta {
             let raised = (10.0 * mu).min(st.max_penalty);
             // A stronger penalty changes the model, so the region may grow again; at the
             // ceiling, regrowing it would only repeat the rejected steps forever.
-            if raised > mu {
-                radius = radius.max(1e-3);
+            if raised > mu && radius < 1e-3 {
+                radius = 1e-3;
             }
             mu = raised;
         }
@@ -384,15 +493,105 @@ pub fn solve<N: Nlp>(
             };
             break;
         }
+        // At the penalty's ceiling the QP is a feasibility problem; when it finds no
+        // decrease of the violation at all, the linearisation has none to offer.
         if mu >= st.max_penalty
             && violation(nlp, &cur.gs) > st.feasibility_tol
-            && pred < 1e-9 * (1.0 + merit.abs())
+            && theta - slack < 1e-9 * (1.0 + theta)
         {
             status = Status::Infeasible;
             break;
         }
     }
+    if status != Status::Converged && violation(nlp, &cur.gs) > st.feasibility_tol {
+        // Stopped short of a KKT point with rows still violated (the filter lets
+        // iterates run slightly infeasible): project back onto the constraints, so the
+        // plan a user gets holds its rows whenever a nearby point does.
+        cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
+    }
     finish(nlp, cur, status, iterations, start, history)
+}
+
+/// Newton projection onto the constraints from `cur`: repeated smallest steps onto their
+/// linearisation (min ½‖p‖² s.t. g + J p ≤ 0 / = 0), kept while the violation falls.
+#[allow(clippy::too_many_arguments)]
+fn restore<N: Nlp>(
+    nlp: &N,
+    mut cur: Point,
+    at: &impl Fn(Vec<f64>, bool) -> Point,
+    eq: &[bool],
+    scale: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    st: &Settings,
+) -> Point {
+    let n = nlp.n();
+    let none = vec![false; eq.len()];
+    // Nearly dependent rows make the smallest exact step long and its linearisation
+    // wrong (from walk's 4e-5 a radius of 0.1 went to 1.5e-2): the region starts small
+    // and shrinks tenfold until the violation falls.
+    let mut radius = 1e-3;
+    let mut slow = 0;
+    for _ in 0..20 {
+        let before = violation(nlp, &cur.gs);
+        if before <= st.feasibility_tol || radius < 1e-9 {
+            break;
+        }
+        let proj = Point {
+            x: cur.x.clone(),
+            ev: NlpEval {
+                f: 0.0,
+                grad: vec![0.0; n],
+                g: Vec::new(),
+                jac: cur.ev.jac.clone(),
+                hess: (0..n).map(|i| (i, i, 1.0)).collect(),
+            },
+            gs: cur.gs.clone(),
+        };
+        let (qp, _) = build_qp(
+            nlp,
+            &proj,
+            &[],
+            eq,
+            scale,
+            lo,
+            hi,
+            radius,
+            1e6,
+            radius,
+            &none,
+        );
+        let sol = qp.solve();
+        if !matches!(
+            sol.status,
+            clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+        ) {
+            break;
+        }
+        let x: Vec<f64> = (0..n)
+            .map(|i| (cur.x[i] + sol.x[i]).clamp(lo[i], hi[i]))
+            .collect();
+        let next = at(x, true);
+        let after = violation(nlp, &next.gs);
+        if trace() {
+            eprintln!(
+                "  restore (radius {radius:.0e}): violation {before:.3e} -> {after:.3e}, cost {:.6}",
+                next.ev.f
+            );
+        }
+        if after < before {
+            cur = next;
+            if after > 0.9 * before {
+                slow += 1;
+                if slow >= 3 {
+                    break;
+                }
+            }
+        } else {
+            radius *= 0.1;
+        }
+    }
+    cur
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -479,16 +678,19 @@ fn build_qp<N: Nlp>(
     hi: &[f64],
     radius: f64,
     mu: f64,
+    reach: f64,
+    forced: &[bool],
 ) -> (Qp, RowMap) {
     let n = nlp.n();
-    // Row-wise Jacobian (scaled) and the rows a step within the region could make active.
+    // Row-wise Jacobian (scaled) and the rows a step of length `reach` could make active
+    // (plus the `forced` ones, which an earlier solve's step violated).
     let m = eq.len();
     let mut row_l1 = vec![0.0; m];
     for &(r, _, v) in &cur.ev.jac {
         row_l1[r] += (v * scale[r]).abs();
     }
     let keep: Vec<bool> = (0..m)
-        .map(|r| eq[r] || cur.gs[r] + row_l1[r] * radius > -1e-9)
+        .map(|r| eq[r] || forced[r] || cur.gs[r] + row_l1[r] * reach > -1e-9)
         .collect();
     let rows: Vec<usize> = (0..m).filter(|&r| keep[r]).collect();
     let mut pos = vec![usize::MAX; m];
@@ -614,26 +816,109 @@ fn build_qp<N: Nlp>(
     )
 }
 
-/// `g(x + d) − J(x) d`, scaled: constant terms that make the linear model at x exact at
-/// x + d.
-fn linear_shift(cur: &Point, trial: &Point, d: &[f64], scale: &[f64]) -> Vec<f64> {
-    let mut g = trial.gs.clone();
+/// Marks in `forced` the rows left out of the QP whose linearisation the step `d`
+/// violates, and counts them.
+fn missed_rows(
+    cur: &Point,
+    map: &RowMap,
+    d: &[f64],
+    scale: &[f64],
+    eq: &[bool],
+    forced: &mut [bool],
+) -> usize {
+    let mut lin = cur.gs.clone();
     for &(r, c, v) in &cur.ev.jac {
-        g[r] -= v * scale[r] * d[c];
+        lin[r] += v * scale[r] * d[c];
     }
-    g
+    let mut inside = vec![false; lin.len()];
+    for &r in &map.rows {
+        inside[r] = true;
+    }
+    let mut count = 0;
+    for r in 0..lin.len() {
+        if !inside[r] && !eq[r] && lin[r] > 1e-9 {
+            forced[r] = true;
+            count += 1;
+        }
+    }
+    count
 }
 
-/// `m(0) − m(d)`: the QP objective (μ Σ slacks included) against the penalty of the
-/// current violation.
-fn predicted_reduction<N: Nlp>(nlp: &N, cur: &Point, qp: &Qp, x: &[f64], mu: f64) -> f64 {
+/// Filter margins: a point must beat every entry by this fraction of the violation.
+const GAMMA: f64 = 1e-5;
+/// Fraction of the predicted cost decrease an f-type step must achieve.
+const SIGMA: f64 = 0.1;
+/// Switching rule: f-type when the predicted decrease is at least κ θ².
+const SWITCH_KAPPA: f64 = 1.0;
+/// The lowest ceiling on the violation (ℓ1 of the scaled rows) of an accepted step.
+const THETA_FLOOR: f64 = 1e-3;
+
+/// Whether `(θ, f)` is acceptable to every entry of `filter`: it must have a clearly
+/// smaller violation or a clearly smaller cost than each.
+fn acceptable(filter: &[(f64, f64)], (th, f): (f64, f64)) -> bool {
+    filter
+        .iter()
+        .all(|&(tj, fj)| th <= (1.0 - GAMMA) * tj || f <= fj - GAMMA * th)
+}
+
+fn add_to_filter(filter: &mut Vec<(f64, f64)>, entry: (f64, f64)) {
+    filter.retain(|&(tj, fj)| tj < entry.0 || fj < entry.1);
+    filter.push(entry);
+}
+
+/// `−(∇fᵀd + ½ dᵀBd)`: the cost decrease the QP's model predicts for the step `x[..n]`.
+fn model_cost_reduction(cur: &Point, qp: &Qp, x: &[f64], n: usize) -> f64 {
     let mut quad = 0.0;
     for &(i, j, v) in &qp.p {
+        if i < n && j < n {
+            let w = if i == j { 0.5 } else { 1.0 };
+            quad += w * v * x[i] * x[j];
+        }
+    }
+    let lin: f64 = (0..n).map(|k| cur.ev.grad[k] * x[k]).sum();
+    -(lin + quad)
+}
+
+/// Where a trial step's model failed: the cost's change against its quadratic model
+/// (gradient plus the cost's own Hessian), and the penalty's against its linearisation.
+fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], mu: f64) {
+    let n = nlp.n();
+    let lin: f64 = (0..n).map(|k| cur.ev.grad[k] * x[k]).sum();
+    let mut quad = 0.0;
+    for &(i, j, v) in &cur.ev.hess {
         let w = if i == j { 0.5 } else { 1.0 };
         quad += w * v * x[i] * x[j];
     }
-    let lin: f64 = (0..qp.n).map(|k| qp.q[k] * x[k]).sum();
-    mu * penalty_sum(nlp, &cur.gs) - (lin + quad)
+    let mut model_quad = 0.0;
+    for &(i, j, v) in &qp.p {
+        if i < n && j < n {
+            let w = if i == j { 0.5 } else { 1.0 };
+            model_quad += w * v * x[i] * x[j];
+        }
+    }
+    let slacks: f64 = x[n..].iter().sum();
+    let pen_now = penalty_sum(nlp, &cur.gs);
+    let pen_trial = penalty_sum(nlp, &trial.gs);
+    let (mut worst, mut worst_row) = (0.0f64, 0);
+    for (r, (&a, &b)) in cur.gs.iter().zip(&trial.gs).enumerate() {
+        let v = row_violation(nlp, r, b) - row_violation(nlp, r, a);
+        if v > worst {
+            (worst, worst_row) = (v, r);
+        }
+    }
+    eprintln!(
+        "  split: Δf {:.3e} model {:.3e} (lin {:.3e}, cost quad {:.3e}, model quad {:.3e}); \
+         μΔpen {:.3e} model {:.3e}; worst row {} +{:.2e}",
+        trial.ev.f - cur.ev.f,
+        lin + quad,
+        lin,
+        quad,
+        model_quad,
+        mu * (pen_trial - pen_now),
+        mu * (slacks - pen_now),
+        nlp.row_family(worst_row),
+        worst
+    );
 }
 
 fn stationarity<N: Nlp>(

@@ -22,6 +22,9 @@ pub struct QpSolution {
     pub z_eq: Vec<f64>,
     pub z_in: Vec<f64>,
     pub status: SolverStatus,
+    /// Interior-point iterations, and whether the robust retry was needed.
+    pub iterations: u32,
+    pub retried: bool,
 }
 
 impl Qp {
@@ -59,7 +62,7 @@ impl Qp {
             cones.push(SupportedConeT::NonnegativeConeT(m_in));
         }
         // Tighter than the defaults: the SQP reads its convergence off these multipliers.
-        let settings = DefaultSettings::<f64> {
+        let tight = DefaultSettings::<f64> {
             verbose: false,
             max_iter: 200,
             tol_gap_abs: 1e-10,
@@ -68,24 +71,63 @@ impl Qp {
             tol_ktratio: 1e-8,
             ..Default::default()
         };
-        let mut solver = match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
-            Ok(s) => s,
-            Err(_) => {
-                return QpSolution {
-                    x: vec![0.0; n],
-                    z_eq: vec![0.0; m_eq],
-                    z_in: vec![0.0; m_in],
-                    status: SolverStatus::NumericalError,
-                };
-            }
-        };
-        solver.solve();
-        let sol = &solver.solution;
-        QpSolution {
-            x: sol.x.clone(),
-            z_eq: sol.z[..m_eq].to_vec(),
-            z_in: sol.z[m_eq..].to_vec(),
-            status: sol.status,
+        let first = solve_with(&p, &self.q, &a, &b, &cones, tight, m_eq, n);
+        if ok(first.status) {
+            return first;
         }
+        // A factorisation that failed at the tight tolerances (nearly dependent rows,
+        // BFGS blocks spanning many decades) usually succeeds with Clarabel's default
+        // tolerances and a stronger static regularisation.
+        let robust = DefaultSettings::<f64> {
+            verbose: false,
+            max_iter: 400,
+            static_regularization_constant: 1e-7,
+            iterative_refinement_max_iter: 20,
+            ..Default::default()
+        };
+        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust, m_eq, n);
+        second.retried = true;
+        second.iterations += first.iterations;
+        second
+    }
+}
+
+fn ok(s: SolverStatus) -> bool {
+    matches!(s, SolverStatus::Solved | SolverStatus::AlmostSolved)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_with(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    settings: DefaultSettings<f64>,
+    m_eq: usize,
+    n: usize,
+) -> QpSolution {
+    let mut solver = match DefaultSolver::new(p, q, a, b, cones, settings) {
+        Ok(s) => s,
+        Err(_) => {
+            return QpSolution {
+                x: vec![0.0; n],
+                z_eq: vec![0.0; m_eq],
+                z_in: vec![0.0; b.len() - m_eq],
+                status: SolverStatus::NumericalError,
+                iterations: 0,
+                retried: false,
+            };
+        }
+    };
+    solver.solve();
+    let sol = &solver.solution;
+    QpSolution {
+        x: sol.x.clone(),
+        z_eq: sol.z[..m_eq].to_vec(),
+        z_in: sol.z[m_eq..].to_vec(),
+        status: sol.status,
+        iterations: sol.iterations,
+        retried: false,
     }
 }

@@ -50,6 +50,53 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
         "{} vs {cost}",
         ev.cost
     );
+    // Started from its own converged plan, the solve has nothing left to do.
+    let again = dir.join("again.plan.json");
+    let (code, stdout, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--warm-start",
+            out.to_str().unwrap(),
+            "-o",
+            again.to_str().unwrap(),
+            "--json",
+            "-",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let w: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(w["status"], "converged");
+    assert_eq!(w["warm_start"], out.to_str().unwrap());
+    let (cold, warm) = (
+        v["iterations"].as_u64().unwrap(),
+        w["iterations"].as_u64().unwrap(),
+    );
+    assert!(
+        warm * 2 <= cold,
+        "warm start took {warm} iterations, cold {cold}"
+    );
+    assert!((w["cost"].as_f64().unwrap() - cost).abs() <= 1e-6 * cost);
+    // A plan of other spline settings has another parameter count: bad input.
+    let (code, _, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--warm-start",
+            out.to_str().unwrap(),
+            "--degree",
+            "7",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 2, "stderr: {err}");
+    assert!(
+        err.contains("balance.plan.json") && err.contains("parameters"),
+        "{err}"
+    );
 }
 
 #[test]
