@@ -1,5 +1,5 @@
-//! `cargo run --release --example kink_check -- PLAN.json [DIRECTIONS]`: looks for rows
-//! (and the cost) whose first-order model fails at the saved point. Along random
+//! `cargo run --release --example kink_check -- PLAN.json [DIRECTIONS]`: ranks rows (and
+//! the cost) by the curvature their first-order model misses at the saved point. Along random
 //! directions d, a smooth function's linearisation error |g(x + t d) − g(x) − t J d| / t
 //! falls like t; at a kink it stays of order |J d| however small t gets. A solver sitting
 //! on a kink rejects every step, at any trust radius.
@@ -49,10 +49,9 @@ fn main() {
             let ce = ((et.cost - ev.cost - t * gd) / t).abs() / gd.abs().max(1e-12);
             cost_ratio[k] = cost_ratio[k].max(ce);
         }
-        for r in 0..m {
+        for (r, e) in errs.into_iter().enumerate() {
             // Curvature seen at the smallest step, ½|dᵀ∇²g d| ≈ error / t; a smoothed
             // kink of width w shows error ≈ |J d| for t ≫ w.
-            let e = errs[r];
             worst.push((e[3] / ts[3], r, e));
         }
     }

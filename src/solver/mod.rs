@@ -341,17 +341,7 @@ pub fn solve<N: Nlp>(
             // & Wright §18.3) re-optimised the cost as well: confined to the region it
             // removed only 3-5× of the violation on walk, and with a larger region it
             // took a longer step instead.
-            let proj_point = Point {
-                x: trial.x.clone(),
-                ev: NlpEval {
-                    f: 0.0,
-                    grad: vec![0.0; n],
-                    g: Vec::new(),
-                    jac: cur.ev.jac.clone(),
-                    hess: (0..n).map(|i| (i, i, 1.0)).collect(),
-                },
-                gs: trial.gs.clone(),
-            };
+            let proj_point = projection(&trial, &cur.ev.jac);
             let (qp2, _) = build_qp(
                 nlp,
                 &proj_point,
@@ -512,6 +502,23 @@ pub fn solve<N: Nlp>(
     finish(nlp, cur, status, iterations, start, history)
 }
 
+/// The QP data whose solution is the smallest step from `p` onto the rows linearised
+/// with `jac`: zero cost gradient, identity Hessian.
+fn projection(p: &Point, jac: &[(usize, usize, f64)]) -> Point {
+    let n = p.x.len();
+    Point {
+        x: p.x.clone(),
+        ev: NlpEval {
+            f: 0.0,
+            grad: vec![0.0; n],
+            g: Vec::new(),
+            jac: jac.to_vec(),
+            hess: (0..n).map(|i| (i, i, 1.0)).collect(),
+        },
+        gs: p.gs.clone(),
+    }
+}
+
 /// Newton projection onto the constraints from `cur`: repeated smallest steps onto their
 /// linearisation (min ½‖p‖² s.t. g + J p ≤ 0 / = 0), kept while the violation falls.
 #[allow(clippy::too_many_arguments)]
@@ -537,17 +544,7 @@ fn restore<N: Nlp>(
         if before <= st.feasibility_tol || radius < 1e-9 {
             break;
         }
-        let proj = Point {
-            x: cur.x.clone(),
-            ev: NlpEval {
-                f: 0.0,
-                grad: vec![0.0; n],
-                g: Vec::new(),
-                jac: cur.ev.jac.clone(),
-                hess: (0..n).map(|i| (i, i, 1.0)).collect(),
-            },
-            gs: cur.gs.clone(),
-        };
+        let proj = projection(&cur, &cur.ev.jac);
         let (qp, _) = build_qp(
             nlp,
             &proj,
