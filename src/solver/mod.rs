@@ -208,7 +208,6 @@ pub fn solve<N: Nlp>(
     let mut mu = st.initial_penalty;
     let mut history = Vec::new();
     let mut status = Status::IterationLimit;
-    let mut lambda = vec![0.0; m];
     let mut iterations = 0;
     let finite = |p: &Point| p.ev.f.is_finite() && p.gs.iter().all(|g| g.is_finite());
     if !finite(&cur) {
@@ -290,6 +289,14 @@ pub fn solve<N: Nlp>(
                 sol.z_in[map.in_pos[k]]
             };
         }
+        // The largest multiplier of a row the QP met (an elastic row's multiplier is the
+        // penalty itself and says nothing about the row).
+        let lam_sat = map
+            .rows
+            .iter()
+            .map(|&r| lam[r].abs())
+            .filter(|l| *l < 0.99 * mu)
+            .fold(0.0f64, f64::max);
         let pred = model_cost_reduction(&cur, &qp, &sol.x, n);
         // Stationarity of the scaled KKT system at the current point.
         let stationarity = stationarity(nlp, &cur, &lam, &scale, &lo, &hi);
@@ -407,13 +414,7 @@ pub fn solve<N: Nlp>(
             // curvature weight: clipped to the largest multiplier of a row the QP met.
             // Unclipped, walk's BFGS blocks grew to 1e8 × the cost's curvature and the
             // steps shrank to 1e-9.
-            let cap = map
-                .rows
-                .iter()
-                .map(|&r| lam[r].abs())
-                .filter(|l| *l < 0.99 * mu)
-                .fold(0.0f64, f64::max);
-            let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-cap, cap)).collect();
+            let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
             update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost);
             if rho > 0.5 && step > 0.5 * radius {
                 radius = (2.0 * radius).min(st.max_radius);
@@ -425,17 +426,10 @@ pub fn solve<N: Nlp>(
             radius *= 0.25;
             stalled += 1;
         }
-        lambda = lam;
         // The penalty only weighs the QP's elastic slacks (acceptance is the filter's):
-        // it must stay above the multipliers of the rows the step satisfies (an elastic
-        // row's multiplier is μ itself and says nothing), or the QP trades those rows
-        // for cost. It is raised tenfold when the QP leaves more than half the violation.
-        let lam_sat = map
-            .rows
-            .iter()
-            .map(|&r| lambda[r].abs())
-            .filter(|l| *l < 0.99 * mu)
-            .fold(0.0f64, f64::max);
+        // it must stay above the multipliers of the rows the step satisfies, or the QP
+        // trades those rows for cost. It is raised tenfold when the QP leaves more than
+        // half the violation.
         if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
             mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
         }
