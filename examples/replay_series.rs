@@ -1,5 +1,8 @@
-//! Prints the whole-motion drift series of a plan's open-loop replay (t, base position,
-//! base angle, max joint) for inspection: `cargo run --release --example replay_series -- PLAN.json`.
+//! Prints the drift series of a plan's open-loop replay for inspection:
+//! `cargo run --release --example replay_series -- PLAN.json [T0 T1 [EVERY]]`.
+//! Without a window, the whole motion (stopping at a fall), every 10th step; with one,
+//! a segment restarted from the plan at T0, with the phase, per stance body the
+//! simulated and planned normal force and slip, and any unplanned contact.
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
 use multicontact::sim::reference::Reference;
@@ -7,25 +10,62 @@ use multicontact::sim::replay::{replay, ReplaySettings};
 use multicontact::sim::world::World;
 
 fn main() {
-    let path = std::env::args().nth(1).expect("PLAN.json");
-    let (pf, sc) = PlanFile::load(std::path::Path::new(&path)).expect("plan");
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).expect("PLAN.json");
+    let (pf, sc) = PlanFile::load(std::path::Path::new(path)).expect("plan");
     let problem = Problem::new(sc).expect("problem");
     let mut r = Reference::new(&problem, &pf.parameters);
     let sc = &problem.sc;
     let settings = ReplaySettings::default();
     let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
     let d = r.duration();
-    let run = replay(&mut w, &mut r, 0.0, d, &settings, true);
-    for s in run.steps.iter().step_by(10) {
+    let window = args.len() >= 4;
+    let (t0, t1) = if window {
+        (args[2].parse().expect("T0"), args[3].parse().expect("T1"))
+    } else {
+        (0.0, d)
+    };
+    let every: usize = args.get(4).map_or(10, |s| s.parse().expect("EVERY"));
+    let run = replay(&mut w, &mut r, t0, t1, &settings, !window);
+    for s in run.steps.iter().step_by(every) {
         let m = &s.metrics;
         let j: Vec<String> = m.joints.iter().map(|x| format!("{x:+.2e}")).collect();
+        let b: Vec<String> = m
+            .bodies
+            .iter()
+            .map(|b| {
+                format!(
+                    "b{} fn {:.1}/{:.1} slip {:.1e}",
+                    b.body, b.simulated[0], b.planned[0], b.slip
+                )
+            })
+            .collect();
+        let unplanned = if m.unplanned.is_empty() {
+            String::new()
+        } else {
+            format!(" UNPLANNED {:?}", m.unplanned)
+        };
+        let raw: Vec<String> = s
+            .contacts
+            .iter()
+            .map(|c| {
+                format!(
+                    "l{}@({:.3},{:.4}) f({:.1},{:.1})",
+                    c.link, c.position[0], c.position[1], c.force[0], c.force[1]
+                )
+            })
+            .collect();
         println!(
-            "{:.3} {:.3e} {:.3e} {:.3e} [{}]",
+            "{:.3} p{} {:.3e} {:.3e} {:.3e} [{}] {}{} | {}",
             s.t,
+            s.phase,
             m.base_position,
             m.base_angle,
             m.joint,
-            j.join(" ")
+            j.join(" "),
+            b.join("; "),
+            unplanned,
+            raw.join(" ")
         );
     }
 }

@@ -250,10 +250,32 @@ pub struct ClearancePoint {
     /// Required height above the surface (m).
     pub need: f64,
     pub surface: usize,
-    /// Intervals of the phase where the pair is exempt: the body touches down on or lifts
-    /// off this very surface there.
-    pub exempt: Vec<usize>,
+    /// Intervals of the phase where the point's link touches down on or lifts off this
+    /// very surface, so the clearance cannot hold there.
+    pub touching: Vec<usize>,
+    /// Whether the point is a contact point (it must then still not sink into the
+    /// surface while touching) or a point of the link's drawing shape (then exempt:
+    /// the replay collides such a link through its contact box only).
+    pub contact: bool,
     pub label: String,
+}
+
+/// How far (m) a touching-down or lifting-off contact point may dip below the surface.
+/// Not zero: at the interval's end the point is on the surface and the remainder
+/// estimate, at least `3ε` (3e-5 m), would make zero infeasible. Before this row
+/// existed, walk's plans landed toe-first 27 mm through the ground, and the replay's
+/// swing foot struck it 0.2 s early, turning the leg by 1.4 rad within a window.
+pub const TOUCH_ALLOWANCE: f64 = 1e-3;
+
+impl ClearancePoint {
+    /// The height the point needs on `interval` of its phase; `None` when no row binds.
+    pub fn need_on(&self, interval: usize) -> Option<f64> {
+        match (self.touching.contains(&interval), self.contact) {
+            (false, _) => Some(self.need),
+            (true, true) => Some(-TOUCH_ALLOWANCE),
+            (true, false) => None,
+        }
+    }
 }
 
 /// Bodies not in stance, and every link shape not carrying a stance body, above every
@@ -270,7 +292,7 @@ impl Clearance {
         for (k, ph) in sc.phases.iter().enumerate() {
             let stance_links: Vec<usize> =
                 ph.stances.iter().map(|s| m.contacts[s.body].link).collect();
-            // (link, surface, interval) pairs exempt on this phase: lift-off and touch-down.
+            // (link, surface, interval) triples touching on this phase: lift-off and touch-down.
             let mut exempt: Vec<(usize, usize, usize)> = Vec::new();
             for (b, c) in m.contacts.iter().enumerate() {
                 if ph.stance_of(b).is_some() {
@@ -307,7 +329,8 @@ impl Clearance {
                             point: [c.frame[0] + co * x, c.frame[1] + s * x],
                             need: sc.planner.clearance,
                             surface: si,
-                            exempt: exempt_for(c.link, si),
+                            touching: exempt_for(c.link, si),
+                            contact: true,
                             label: format!("{}[{pi}] over {}", c.name, surf.name),
                         });
                     }
@@ -326,7 +349,8 @@ impl Clearance {
                                 point: p,
                                 need: radius,
                                 surface: si,
-                                exempt: exempt_for(i, si),
+                                touching: exempt_for(i, si),
+                                contact: false,
                                 label: format!("{} shape point {pi} over {}", l.name, surf.name),
                             });
                         }
@@ -370,14 +394,17 @@ impl Continuous for Clearance {
                 spread += (w[0].c[k].re().abs() + w[1].c[k].re().abs()) * hk;
                 hk *= at.half;
             }
-            if c.exempt.contains(&at.interval) || !surf.concerns(value, spread) {
+            let need = match c.need_on(at.interval) {
+                Some(need) if surf.concerns(value, spread) => need,
                 // Not concerned here: a constant, comfortably satisfied row.
-                out.push(Taylor::cst(-1.0));
-                continue;
-            }
+                _ => {
+                    out.push(Taylor::cst(-1.0));
+                    continue;
+                }
+            };
             let n = surf.normal();
             let h = w[0] * n[0] + w[1] * n[1] - (surf.from[0] * n[0] + surf.from[1] * n[1]);
-            out.push(-h + c.need);
+            out.push(-h + need);
         }
     }
 }

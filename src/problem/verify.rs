@@ -137,14 +137,14 @@ impl Problem {
                         v.min_margin = v.min_margin.min(margin);
                     }
                     for c in &self.clearance.per_phase[k] {
-                        if c.exempt.contains(&i) {
+                        let Some(need) = c.need_on(i) else {
                             continue;
-                        }
+                        };
                         let surf = &sc.surfaces[c.surface];
                         let w = mo.ws.links[c.link].transform(c.point);
                         let wv = [w[0].c[0], w[1].c[0]];
                         if surf.concerns(wv, 0.0) {
-                            update(&mut v.clearance, c.need - surf.height(wv), at, t, || {
+                            update(&mut v.clearance, need - surf.height(wv), at, t, || {
                                 c.label.clone()
                             });
                         }

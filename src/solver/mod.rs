@@ -440,7 +440,26 @@ pub fn solve<N: Nlp>(
             // robust retry).
             mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
         }
-        if cur_viol > st.feasibility_tol && slack > st.feasibility_tol && slack > 0.5 * theta {
+        if cur_viol > st.feasibility_tol
+            && slack > st.feasibility_tol
+            && slack > 0.5 * theta
+            && mu < st.max_penalty
+            && steer_up(theta, slack, || {
+                build_qp(
+                    nlp,
+                    &cur,
+                    &blocks,
+                    &eq,
+                    &scale,
+                    &lo,
+                    &hi,
+                    radius,
+                    st.max_penalty,
+                    reach,
+                    &forced,
+                )
+            })
+        {
             let raised = (10.0 * mu).min(st.max_penalty);
             // A stronger penalty changes the model, so the region may grow again; at the
             // ceiling, regrowing it would only repeat the rejected steps forever.
@@ -494,6 +513,31 @@ pub fn solve<N: Nlp>(
         cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
     }
     finish(nlp, cur, status, iterations, start, history)
+}
+
+/// Whether the penalty must rise (the steering rule of Byrd, Nocedal & Waltz, 2008):
+/// only when a feasibility-first QP in the same region (`feasibility`, built with the
+/// penalty at its ceiling) removes much more of the linearised violation `theta` than
+/// the step did (it left `slack`). When the region itself is what limits the step, a
+/// larger penalty only ruins the QP's conditioning: warm-started from a plan whose
+/// touch-down rows were new, walk's penalty rose tenfold per iteration to 1e9 while
+/// every step stayed on the region's boundary. When the linearisation offers no
+/// decrease at all, the penalty goes up too, so that infeasibility can be declared.
+fn steer_up(theta: f64, slack: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) -> bool {
+    let (qp, map) = feasibility();
+    let sol = qp.solve();
+    if !matches!(
+        sol.status,
+        clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+    ) {
+        return true;
+    }
+    let best = map.slack_sum(&sol.x).min(slack);
+    let reachable = theta - best;
+    if trace() {
+        eprintln!("  steer: step leaves {slack:.3e} of {theta:.3e}, feasibility QP {best:.3e}");
+    }
+    reachable <= 1e-6 * (1.0 + theta) || theta - slack < STEER_FRACTION * reachable
 }
 
 /// The QP data whose solution is the smallest step from `p` onto the rows linearised
@@ -841,6 +885,9 @@ const GAMMA: f64 = 1e-5;
 const SIGMA: f64 = 0.1;
 /// Switching rule: f-type when the predicted decrease is at least κ θ².
 const SWITCH_KAPPA: f64 = 1.0;
+/// The share of the violation decrease reachable in the region that the step must
+/// achieve before the penalty stays put.
+const STEER_FRACTION: f64 = 0.3;
 /// The lowest ceiling on the violation (ℓ1 of the scaled rows) of an accepted step.
 const THETA_FLOOR: f64 = 1e-3;
 

@@ -711,3 +711,70 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
     }
     assert!(checked > 50, "{checked}");
 }
+
+#[test]
+fn touching_down_contact_points_may_not_sink_into_the_surface() {
+    use multicontact::model::kinematics::{contact_point, forward_kinematics};
+    use multicontact::problem::families::TOUCH_ALLOWANCE;
+    use multicontact::problem::BlockKind;
+    use multicontact::sim::reference::Reference;
+    // Walk's phase 1 is single support on the right foot; the left foot touches down
+    // on the ground at its end, so its last interval is where it may reach the surface.
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&pb, 5);
+    let order = pb.sc.planner.taylor_order;
+    let (phase, last) = (1, pb.sc.phases[1].intervals - 1);
+    let mut reference = Reference::new(&pb, &p);
+    let (start, duration) = (
+        reference.phase_starts()[phase],
+        reference.phase_durations()[phase],
+    );
+    let m = pb.sc.model.clone();
+    let left = m
+        .contacts
+        .iter()
+        .position(|c| c.name == "left_foot")
+        .unwrap();
+    let mut ws = Workspace::<f64>::new(&m);
+    let mut checked = 0;
+    for interval in [last - 1, last] {
+        let b = pb
+            .blocks
+            .iter()
+            .find(|b| b.kind == BlockKind::Interval { phase, interval })
+            .unwrap();
+        let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
+        let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
+        let s = 0.5 * (s0 + s1);
+        let (g, _) = pb.functions_at(
+            &p,
+            At {
+                phase,
+                interval,
+                s0: s,
+                half: 0.0,
+            },
+        );
+        let sample = reference.sample(start + duration * s);
+        forward_kinematics(&m, &mut ws, &sample.q);
+        for point in 0..m.contacts[left].points.len() {
+            let label = format!("left_foot[{point}] over ground");
+            let f = (0..g.len())
+                .find(|&f| pb.rows[ineq[f * (order + 1)]].label == format!("{label} #0"))
+                .unwrap_or_else(|| panic!("no row {label}"));
+            let height = contact_point(&m, &ws, left, point)[1];
+            let need = if interval == last {
+                -TOUCH_ALLOWANCE
+            } else {
+                pb.sc.planner.clearance
+            };
+            assert!(
+                (g[f] - (need - height)).abs() < 1e-9,
+                "interval {interval} {label}: row {} against need {need} − height {height}",
+                g[f]
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 4);
+}
