@@ -229,3 +229,48 @@ fn infeasible_problem_is_reported() {
     // The feasible part is still met.
     assert!((r.x[1] - 3.0).abs() < 1e-6);
 }
+
+/// `min x²` s.t. `x ≥ 10`, from 0: feasibility is far away in units of the trust region.
+struct FarConstraint;
+
+impl Nlp for FarConstraint {
+    fn n(&self) -> usize {
+        1
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: x[0] * x[0],
+            grad: vec![2.0 * x[0]],
+            g: vec![10.0 - x[0]],
+            jac: vec![(0, 0, -1.0)],
+            hess: vec![(0, 0, 2.0)],
+        }
+    }
+}
+
+#[test]
+fn the_penalty_stays_low_while_the_region_limits_the_step() {
+    // The multiplier at the optimum is 20: the penalty needs to pass it, no more. Raised
+    // whenever the QP left most of the violation (every step here, while the region is
+    // what limits it), it reached 1e4 here (and 1e9 on walk).
+    let r = solve(&FarConstraint, &[0.0], &Settings::default(), |_| true);
+    assert_eq!(r.status, Status::Converged, "{:?}", r.status);
+    assert!((r.x[0] - 10.0).abs() < 1e-6, "{}", r.x[0]);
+    let top = r.history.iter().map(|h| h.penalty).fold(0.0, f64::max);
+    assert!(top <= 1e3, "penalty reached {top:.1e}");
+}
