@@ -364,6 +364,25 @@ fn case_one_is_the_weighted_minimum_norm_and_equal_weights_reduce_to_it() {
 /// On smooth random P, every inequality's Bernstein rows (polynomial + remainder
 /// estimate) lie above its dense samples on the interval: torques, friction cones and
 /// clearances, on both robots.
+/// The continuous functions (inequalities, equalities) at one instant `s` of an interval.
+fn at_instant(
+    pb: &Problem,
+    p: &[f64],
+    phase: usize,
+    interval: usize,
+    s: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    pb.functions_at(
+        p,
+        At {
+            phase,
+            interval,
+            s0: s,
+            half: 0.0,
+        },
+    )
+}
+
 #[test]
 fn taylor_models_bound_the_dense_samples() {
     for name in ["walk", "climb"] {
@@ -381,13 +400,8 @@ fn taylor_models_bound_the_dense_samples() {
             let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
             let mut dense = vec![f64::MIN; nf];
             for j in 0..=100 {
-                let at = At {
-                    phase,
-                    interval,
-                    s0: s0 + (s1 - s0) * j as f64 / 100.0,
-                    half: 0.0,
-                };
-                let (g, _) = pb.functions_at(&p, at);
+                let (g, _) =
+                    at_instant(&pb, &p, phase, interval, s0 + (s1 - s0) * j as f64 / 100.0);
                 assert_eq!(g.len(), nf);
                 for f in 0..nf {
                     dense[f] = dense[f].max(g[f]);
@@ -676,18 +690,7 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let (c, w) = (0.5 * (s0 + s1), 0.5 * (s1 - s0));
         let h = 1e-3 * w;
-        let value = |s: f64| {
-            pb.functions_at(
-                &p,
-                At {
-                    phase,
-                    interval,
-                    s0: s,
-                    half: 0.0,
-                },
-            )
-            .1
-        };
+        let value = |s: f64| at_instant(&pb, &p, phase, interval, s).1;
         let (m, z, pl) = (value(c - h), value(c), value(c + h));
         for f in 0..eq_rows.len() / per {
             let row = |k: usize| ev.values[eq_rows[f * per + k]];
@@ -746,15 +749,7 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
         let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let s = 0.5 * (s0 + s1);
-        let (g, _) = pb.functions_at(
-            &p,
-            At {
-                phase,
-                interval,
-                s0: s,
-                half: 0.0,
-            },
-        );
+        let (g, _) = at_instant(&pb, &p, phase, interval, s);
         let sample = reference.sample(start + duration * s);
         forward_kinematics(&m, &mut ws, &sample.q);
         for point in 0..m.contacts[left].points.len() {
