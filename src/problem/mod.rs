@@ -101,6 +101,35 @@ pub struct Problem {
     bern: Vec<f64>,
 }
 
+/// An end of an interval where the inequalities are also imposed exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum End {
+    Start,
+    End,
+}
+
+impl End {
+    fn label(self) -> &'static str {
+        match self {
+            End::Start => "at start",
+            End::End => "at end",
+        }
+    }
+}
+
+/// The ends of `interval` whose exact values are rows: every interval's end, and a
+/// phase's start (interior starts are the previous interval's end). The Taylor model,
+/// expanded at the interval's centre, is weakest there, and phase boundaries are where
+/// forces change fastest: on walk a leaving foot's friction cone was missed by 2.4 N
+/// at the very end of its last stance interval, where the model's end row read −0.4.
+fn exact_ends(interval: usize) -> &'static [End] {
+    if interval == 0 {
+        &[End::Start, End::End]
+    } else {
+        &[End::End]
+    }
+}
+
 /// Runs `$body` with `const $n: usize = taylor_order + 5`: series long enough that the
 /// accelerations, two derivatives down, are still exact to order K + 2 (the remainder
 /// estimate reads orders K + 1 and K + 2).
@@ -228,10 +257,19 @@ impl Problem {
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
         let fams = Families::new(&clearance);
-        let per_fn = |equality: bool| match (st.transcription, equality) {
-            (Transcription::Taylor, false) => st.taylor_order + 1,
-            (Transcription::Taylor, true) => st.equality_order + 1,
-            (Transcription::Grid, _) => st.grid_points,
+        let row_labels = |equality: bool, interval: usize| -> Vec<String> {
+            match (st.transcription, equality) {
+                (Transcription::Taylor, false) => {
+                    let mut v: Vec<String> =
+                        (0..=st.taylor_order).map(|r| format!("#{r}")).collect();
+                    v.extend(exact_ends(interval).iter().map(|e| e.label().to_string()));
+                    v
+                }
+                (Transcription::Taylor, true) => {
+                    (0..=st.equality_order).map(|r| format!("#{r}")).collect()
+                }
+                (Transcription::Grid, _) => (0..st.grid_points).map(|r| format!("#{r}")).collect(),
+            }
         };
         for (k, ph) in sc.phases.iter().enumerate() {
             let desc = fams.describe(&sc, &map, k);
@@ -243,14 +281,15 @@ impl Problem {
                         if *eq != pass_eq {
                             continue;
                         }
+                        let suffixes = row_labels(*eq, i);
                         for l in labels {
-                            for r in 0..per_fn(*eq) {
+                            for r in &suffixes {
                                 rows.push(RowInfo {
                                     family: *fam,
                                     equality: *eq,
                                     phase: k,
                                     interval: Some(i),
-                                    label: format!("{l} #{r}"),
+                                    label: format!("{l} {r}"),
                                     scale: *scale,
                                 });
                             }
@@ -375,6 +414,17 @@ impl Problem {
             n_residuals: n_res,
             clearance,
         })
+    }
+
+    /// Rows per inequality function on `interval` of a phase: the Bernstein rows of its
+    /// Taylor model (or the grid's points), then its exact values at the interval's ends
+    /// (Taylor transcription).
+    pub fn inequality_rows_per_function(&self, interval: usize) -> usize {
+        let st = &self.sc.planner;
+        match st.transcription {
+            Transcription::Taylor => st.taylor_order + 1 + exact_ends(interval).len(),
+            Transcription::Grid => st.grid_points,
+        }
     }
 
     pub fn n_params(&self) -> usize {
@@ -531,11 +581,32 @@ impl Problem {
                             s0: 0.5 * (s0 + s1),
                             half,
                         };
+                        // The exact values at the interval's ends first (`m.short` is
+                        // reused for each end).
+                        let ends = exact_ends(interval);
+                        m.ends.clear();
+                        for end in ends {
+                            let at_end = At {
+                                phase,
+                                interval,
+                                s0: if *end == End::Start { s0 } else { s1 },
+                                half: 0.0,
+                            };
+                            m.short.eval(sc, &self.map, at_end, get);
+                            fams.functions(
+                                sc,
+                                at_end,
+                                &m.short,
+                                &mut m.ineq_short,
+                                &mut m.eq_short,
+                            );
+                            m.ends.push(m.ineq_short.iter().map(|x| x.c[0]).collect());
+                        }
                         m.long.eval(sc, &self.map, at, get);
                         fams.functions(sc, at, &m.long, &mut m.ineq_long, &mut m.eq_long);
+                        let per = self.inequality_rows_per_function(interval);
                         for (f, g) in m.ineq_long.iter().enumerate() {
-                            let scale =
-                                self.rows[block.rows.start + f * (st.taylor_order + 1)].scale;
+                            let scale = self.rows[block.rows.start + f * per].scale;
                             inequality_rows(
                                 g,
                                 half,
@@ -544,6 +615,9 @@ impl Problem {
                                 REMAINDER_SMOOTHING * scale,
                                 out,
                             );
+                            for e in &m.ends {
+                                out.push(e[f]);
+                            }
                         }
                         for h in &m.eq_long {
                             equality_rows(h, half, st.equality_order, out);
@@ -772,6 +846,8 @@ struct Motions<S: Scalar, const NS: usize> {
     eq_short: Vec<Taylor<S, 3>>,
     grid_ineq: Vec<Vec<S>>,
     grid_eq: Vec<Vec<S>>,
+    /// The inequality functions' exact values at each of the interval's ends.
+    ends: Vec<Vec<S>>,
 }
 
 impl<S: Scalar, const NS: usize> Motions<S, NS> {
@@ -786,6 +862,7 @@ impl<S: Scalar, const NS: usize> Motions<S, NS> {
             eq_short: Vec::new(),
             grid_ineq: Vec::new(),
             grid_eq: Vec::new(),
+            ends: Vec::new(),
         }
     }
 }

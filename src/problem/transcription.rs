@@ -13,6 +13,9 @@
 //!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
 //!   (torques there swing by 150 N m within one interval: the force distribution's
 //!   series converge slowly); this estimate missed none;
+//!   Beside those rows, the function's exact value at the interval's end (and at the
+//!   phase's start, on its first interval) is a row too (`Problem::new`): the model is
+//!   weakest at the ends, and phase boundaries are where forces change fastest;
 //! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0` (the paper's definition).
 //!
 //! How many rows: the B-spline adds `degree − continuity` new coefficients per joint on

@@ -325,10 +325,19 @@ pub fn solve<N: Nlp>(
                 return None;
             }
             let th = penalty_sum(nlp, &t.gs);
+            // From a feasible point, a feasibility step may raise the cost only by about
+            // what its model predicted: a violation of 1e-14 falling to 0 let a step raise
+            // the cost by 1.5e-5 (predicted 6e-12), and a warm start from a converged
+            // plan wandered off it.
+            let feasible = theta <= st.feasibility_tol;
+            let rise = t.ev.f - cur.ev.f;
             let ok = th <= theta_max
                 && acceptable(&filter, (th, t.ev.f))
                 && acceptable(&[(theta, cur.ev.f)], (th, t.ev.f))
-                && (!f_type || cur.ev.f - t.ev.f >= SIGMA * dq);
+                && (!f_type || cur.ev.f - t.ev.f >= SIGMA * dq)
+                && (f_type
+                    || !feasible
+                    || rise <= 10.0 * (-dq).max(0.0) + 1e-12 * (1.0 + cur.ev.f.abs()));
             ok.then_some((th, cur.ev.f - t.ev.f))
         };
         let trial_x: Vec<f64> = (0..n)

@@ -396,7 +396,8 @@ fn taylor_models_bound_the_dense_samples() {
                 continue;
             };
             let ineq_rows: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
-            let nf = ineq_rows.len() / (order + 1);
+            let per = pb.inequality_rows_per_function(interval);
+            let nf = ineq_rows.len() / per;
             let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
             let mut dense = vec![f64::MIN; nf];
             for j in 0..=100 {
@@ -408,7 +409,7 @@ fn taylor_models_bound_the_dense_samples() {
                 }
             }
             for f in 0..nf {
-                let rows = &ineq_rows[f * (order + 1)..(f + 1) * (order + 1)];
+                let rows = &ineq_rows[f * per..f * per + order + 1];
                 let bound = rows.iter().map(|&r| ev.values[r]).fold(f64::MIN, f64::max);
                 let info = &pb.rows[rows[0]];
                 assert!(bound >= dense[f], "{name} phase {phase} interval {interval} {:?} {}: bound {bound} below dense max {}", info.family, info.label, dense[f]);
@@ -725,7 +726,6 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
     // on the ground at its end, so its last interval is where it may reach the surface.
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let p = random_p(&pb, 5);
-    let order = pb.sc.planner.taylor_order;
     let (phase, last) = (1, pb.sc.phases[1].intervals - 1);
     let mut reference = Reference::new(&pb, &p);
     let (start, duration) = (
@@ -747,6 +747,7 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
             .find(|b| b.kind == BlockKind::Interval { phase, interval })
             .unwrap();
         let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
+        let per = pb.inequality_rows_per_function(interval);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let s = 0.5 * (s0 + s1);
         let (g, _) = at_instant(&pb, &p, phase, interval, s);
@@ -755,7 +756,7 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
         for point in 0..m.contacts[left].points.len() {
             let label = format!("left_foot[{point}] over ground");
             let f = (0..g.len())
-                .find(|&f| pb.rows[ineq[f * (order + 1)]].label == format!("{label} #0"))
+                .find(|&f| pb.rows[ineq[f * per]].label == format!("{label} #0"))
                 .unwrap_or_else(|| panic!("no row {label}"));
             let height = contact_point(&m, &ws, left, point)[1];
             let need = if interval == last {
@@ -772,4 +773,43 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
         }
     }
     assert_eq!(checked, 4);
+}
+
+#[test]
+fn inequalities_hold_exactly_at_interval_ends() {
+    // Every interval's end, and each phase's start, carry the inequality functions' exact
+    // values as rows, beside the Bernstein rows of the Taylor model.
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&pb, 11);
+    let ev = pb.evaluate(&p, false);
+    let order = pb.sc.planner.taylor_order;
+    let mut checked = 0;
+    for b in &pb.blocks {
+        let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
+            continue;
+        };
+        let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
+        let per = pb.inequality_rows_per_function(interval);
+        assert_eq!(per, order + 1 + if interval == 0 { 2 } else { 1 });
+        let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
+        let (start, _) = at_instant(&pb, &p, phase, interval, s0);
+        let (end, _) = at_instant(&pb, &p, phase, interval, s1);
+        for f in 0..ineq.len() / per {
+            let rows = &ineq[f * per..(f + 1) * per];
+            let last = *rows.last().unwrap();
+            assert!(
+                pb.rows[last].label.ends_with("at end"),
+                "{}",
+                pb.rows[last].label
+            );
+            assert!((ev.values[last] - end[f]).abs() < 1e-9 * (1.0 + end[f].abs()));
+            if interval == 0 {
+                let first = rows[order + 1];
+                assert!(pb.rows[first].label.ends_with("at start"));
+                assert!((ev.values[first] - start[f]).abs() < 1e-9 * (1.0 + start[f].abs()));
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "{checked}");
 }

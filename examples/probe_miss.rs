@@ -1,0 +1,57 @@
+use multicontact::planner::PlanFile;
+use multicontact::problem::motion::At;
+use multicontact::problem::{BlockKind, Problem};
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let (pf, sc) = PlanFile::load(std::path::Path::new(&a[1])).unwrap();
+    let pb = Problem::new(sc).unwrap();
+    let p = &pf.parameters;
+    let phase: usize = a[2].parse().unwrap();
+    let interval: usize = a[3].parse().unwrap();
+    let want = &a[4];
+    let ev = pb.evaluate(p, false);
+    let order = pb.sc.planner.taylor_order;
+    let b = pb
+        .blocks
+        .iter()
+        .find(|b| b.kind == BlockKind::Interval { phase, interval })
+        .unwrap();
+    let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
+    let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
+    let nf = ineq.len() / (order + 1);
+    for f in 0..nf {
+        let rows = &ineq[f * (order + 1)..(f + 1) * (order + 1)];
+        let label = &pb.rows[rows[0]].label;
+        if !label.contains(want.as_str()) {
+            continue;
+        }
+        let vals: Vec<String> = rows
+            .iter()
+            .map(|&r| format!("{:+.2}", ev.values[r]))
+            .collect();
+        let mut dense = Vec::new();
+        for j in 0..=40 {
+            let s = s0 + (s1 - s0) * j as f64 / 40.0;
+            let (g, _) = pb.functions_at(
+                p,
+                At {
+                    phase,
+                    interval,
+                    s0: s,
+                    half: 0.0,
+                },
+            );
+            dense.push(g[f]);
+        }
+        let dmax = dense.iter().cloned().fold(f64::MIN, f64::max);
+        println!("{label}: rows [{}]", vals.join(" "));
+        println!(
+            "   dense max {dmax:+.3}; samples {:?}",
+            dense
+                .iter()
+                .step_by(4)
+                .map(|x| format!("{x:+.2}"))
+                .collect::<Vec<_>>()
+        );
+    }
+}
