@@ -1,16 +1,26 @@
+//! `cargo run --release --example interval_rows -- PLAN.json PHASE INTERVAL LABEL`: the
+//! inequality rows of one interval whose label contains LABEL (Bernstein rows with the
+//! remainder estimate, then the exact end values), beside 41 dense samples of the
+//! function, to see where the Taylor model misses what the dense verifier finds.
 use multicontact::planner::PlanFile;
 use multicontact::problem::motion::At;
 use multicontact::problem::{BlockKind, Problem};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let (pf, sc) = PlanFile::load(std::path::Path::new(&a[1])).unwrap();
+    if a.len() < 5 {
+        eprintln!("usage: interval_rows PLAN.json PHASE INTERVAL LABEL");
+        std::process::exit(2);
+    }
+    let (pf, sc) = PlanFile::load(std::path::Path::new(&a[1])).unwrap_or_else(|e| {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code())
+    });
     let pb = Problem::new(sc).unwrap();
     let p = &pf.parameters;
     let phase: usize = a[2].parse().unwrap();
     let interval: usize = a[3].parse().unwrap();
     let want = &a[4];
     let ev = pb.evaluate(p, false);
-    let order = pb.sc.planner.taylor_order;
     let b = pb
         .blocks
         .iter()
@@ -18,9 +28,10 @@ fn main() {
         .unwrap();
     let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
     let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
-    let nf = ineq.len() / (order + 1);
+    let per = pb.inequality_rows_per_function(interval);
+    let nf = ineq.len() / per;
     for f in 0..nf {
-        let rows = &ineq[f * (order + 1)..(f + 1) * (order + 1)];
+        let rows = &ineq[f * per..(f + 1) * per];
         let label = &pb.rows[rows[0]].label;
         if !label.contains(want.as_str()) {
             continue;
