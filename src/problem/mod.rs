@@ -584,8 +584,7 @@ impl Problem {
                         // The exact values at the interval's ends first (`m.short` is
                         // reused for each end).
                         let ends = exact_ends(interval);
-                        m.ends.clear();
-                        for end in ends {
+                        for (slot, end) in ends.iter().enumerate() {
                             let at_end = At {
                                 phase,
                                 interval,
@@ -600,7 +599,8 @@ impl Problem {
                                 &mut m.ineq_short,
                                 &mut m.eq_short,
                             );
-                            m.ends.push(m.ineq_short.iter().map(|x| x.c[0]).collect());
+                            m.ends[slot].clear();
+                            m.ends[slot].extend(m.ineq_short.iter().map(|x| x.c[0]));
                         }
                         m.long.eval(sc, &self.map, at, get);
                         fams.functions(sc, at, &m.long, &mut m.ineq_long, &mut m.eq_long);
@@ -615,7 +615,7 @@ impl Problem {
                                 REMAINDER_SMOOTHING * scale,
                                 out,
                             );
-                            for e in &m.ends {
+                            for e in &m.ends[..ends.len()] {
                                 out.push(e[f]);
                             }
                         }
@@ -846,8 +846,9 @@ struct Motions<S: Scalar, const NS: usize> {
     eq_short: Vec<Taylor<S, 3>>,
     grid_ineq: Vec<Vec<S>>,
     grid_eq: Vec<Vec<S>>,
-    /// The inequality functions' exact values at each of the interval's ends.
-    ends: Vec<Vec<S>>,
+    /// The inequality functions' exact values at the interval's ends (buffers reused
+    /// from block to block; as many in use as `exact_ends` names).
+    ends: [Vec<S>; 2],
 }
 
 impl<S: Scalar, const NS: usize> Motions<S, NS> {
@@ -862,7 +863,7 @@ impl<S: Scalar, const NS: usize> Motions<S, NS> {
             eq_short: Vec::new(),
             grid_ineq: Vec::new(),
             grid_eq: Vec::new(),
-            ends: Vec::new(),
+            ends: [Vec::new(), Vec::new()],
         }
     }
 }
