@@ -10,7 +10,9 @@
 //! the multipliers (10²-10⁴ here), and the constraints' curvature times that penalty
 //! then rejected every step longer than ~1e-5, so feasible iterates crawled (walk
 //! stopped at a cost 1.7× that of the filter's after the same iterations). The penalty
-//! survives only as the QP's weight on its slacks. The model Hessian is the cost's
+//! survives only as the QP's weight on its slacks, raised by a steering rule (only when
+//! a feasibility-first QP in the same region shows the step left reachable violation
+//! behind; see `steer_up`). The model Hessian is the cost's
 //! Gauss-Newton matrix plus a partitioned damped BFGS approximation of the
 //! constraints' curvature (one small block per interval): a cost-only model converges
 //! only linearly.
@@ -327,7 +329,7 @@ pub fn solve<N: Nlp>(
             let th = penalty_sum(nlp, &t.gs);
             // From a feasible point, a feasibility step may raise the cost only by about
             // what its model predicted: a violation of 1e-14 falling to 0 let a step raise
-            // the cost by 1.5e-5 (predicted 6e-12), and a warm start from a converged
+            // the cost by 9e-9 (predicted 6e-12), and a warm start from a converged
             // plan wandered off it.
             let feasible = theta <= st.feasibility_tol;
             let rise = t.ev.f - cur.ev.f;
