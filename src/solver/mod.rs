@@ -200,10 +200,14 @@ pub fn solve<N: Nlp>(
         .map(|(i, v)| v.clamp(lo[i], hi[i]))
         .collect();
     let mut cur = at(x0, true);
+    // Each block starts at 1e-3 × identity: at 1e-4 the empty model underestimated the
+    // constraints' curvature, so a warm start from a converged balance plan took
+    // rejected steps of 3e-6 and 28 iterations to confirm it (5 at 1e-3; the cold
+    // solve 36 → 18; 58 at 1e-2).
     let mut blocks: Vec<(BlockBfgs, Range<usize>)> = nlp
         .blocks()
         .into_iter()
-        .map(|(vars, rows)| (BlockBfgs::new(vars, 1e-4), rows))
+        .map(|(vars, rows)| (BlockBfgs::new(vars, 1e-3), rows))
         .collect();
     let learn_cost = !nlp.has_cost_hessian();
     let mut radius = st.initial_radius;

@@ -74,11 +74,8 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
         v["iterations"].as_u64().unwrap(),
         w["iterations"].as_u64().unwrap(),
     );
-    // Fewer, not far fewer: at the optimum the fresh quasi-Newton model reads the
-    // stationarity at 7e-6 (1e-6 needed), and the warm start spends most of its
-    // iterations confirming it (28 against 36 cold, session 5).
     assert!(
-        warm < cold,
+        warm * 2 <= cold,
         "warm start took {warm} iterations, cold {cold}"
     );
     assert!((w["cost"].as_f64().unwrap() - cost).abs() <= 1e-6 * cost);
