@@ -3,6 +3,9 @@
 //! Without a window, the whole motion (stopping at a fall), every 10th step; with one,
 //! a segment restarted from the plan at T0, with the phase, per stance body the
 //! simulated and planned normal force and slip, and any unplanned contact.
+//! `replay_series PLAN.json unloaded [WINDOW]`: every 0.2 s (or WINDOW) segment replay,
+//! printing each step where a body in planned stance carries no simulated normal force
+//! (DESIGN.md's margin −1), with the time since its phase began and its separation.
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
 use multicontact::sim::reference::Reference;
@@ -19,6 +22,38 @@ fn main() {
     let settings = ReplaySettings::default();
     let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
     let d = r.duration();
+    if args.get(2).is_some_and(|a| a == "unloaded") {
+        let win: f64 = args.get(3).map_or(0.2, |s| s.parse().expect("WINDOW"));
+        let starts = r.phase_starts().to_vec();
+        let mut t0 = 0.0;
+        let (mut steps, mut unloaded) = (0usize, 0usize);
+        while t0 < d - 1e-9 {
+            let t1 = (t0 + win).min(d);
+            let run = replay(&mut w, &mut r, t0, t1, &settings, false);
+            for s in &run.steps {
+                steps += 1;
+                for b in s.metrics.bodies.iter().filter(|b| b.simulated_margin < 0.0) {
+                    unloaded += 1;
+                    println!(
+                        "{:.3} p{} (+{:.3} s into phase, +{:.3} s into window) body {} fn {:.1}/{:.1} ft {:.1}/{:.1} separation {:.2e}",
+                        s.t,
+                        s.phase,
+                        s.t - starts[s.phase],
+                        s.t - t0,
+                        b.body,
+                        b.simulated[0],
+                        b.planned[0],
+                        b.simulated[1],
+                        b.planned[1],
+                        b.separation
+                    );
+                }
+            }
+            t0 = t1;
+        }
+        println!("{unloaded} unloaded body-steps in {steps} steps");
+        return;
+    }
     let window = args.len() >= 4;
     let (t0, t1) = if window {
         (args[2].parse().expect("T0"), args[3].parse().expect("T1"))

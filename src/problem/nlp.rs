@@ -53,6 +53,10 @@ impl Nlp for Problem {
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()
     }
+    fn row_label(&self, row: usize) -> String {
+        let r = &self.rows[row];
+        format!("{} phase {} ({})", r.family.name(), r.phase, r.label)
+    }
     fn eval(&self, x: &[f64], derivatives: bool) -> NlpEval {
         let mut ev = self.evaluate(x, derivatives);
         // The cost in units of a reference (every joint at a tenth of its torque limit for

@@ -65,6 +65,10 @@ pub trait Nlp {
     fn row_family(&self, _row: usize) -> String {
         "constraint".into()
     }
+    /// A full name for row `row`, for traces.
+    fn row_label(&self, row: usize) -> String {
+        self.row_family(row)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -97,6 +101,8 @@ pub struct Settings {
     pub max_radius: f64,
     pub initial_penalty: f64,
     pub max_penalty: f64,
+    /// Second-order corrections per rejected trial step (see `solve`).
+    pub max_corrections: usize,
 }
 
 impl Default for Settings {
@@ -110,6 +116,7 @@ impl Default for Settings {
             max_radius: 10.0,
             initial_penalty: 10.0,
             max_penalty: 1e9,
+            max_corrections: 3,
         }
     }
 }
@@ -267,7 +274,10 @@ pub fn solve<N: Nlp>(
                 (t_solve - t_build).as_secs_f64() * 1e3,
                 t_solve.elapsed().as_secs_f64() * 1e3,
                 sol.iterations,
-                if sol.retried { " (retried)" } else { "" }
+                match sol.first_status {
+                    Some(s) => format!(" (retried after {s:?})"),
+                    None => String::new(),
+                }
             );
         }
         if !matches!(sol.status, S::Solved | S::AlmostSolved) {
@@ -363,42 +373,58 @@ pub fn solve<N: Nlp>(
             // & Wright §18.3) re-optimised the cost as well: confined to the region it
             // removed only 3-5× of the violation on walk, and with a larger region it
             // took a longer step instead.
-            let proj_point = projection(&trial, &cur.ev.jac);
-            let (qp2, _) = build_qp(
-                nlp,
-                &proj_point,
-                &[],
-                &eq,
-                &scale,
-                &lo,
-                &hi,
-                radius,
-                mu,
-                reach,
-                &forced,
-            );
-            let sol2 = qp2.solve();
-            if matches!(sol2.status, S::Solved | S::AlmostSolved) {
+            //
+            // The correction is repeated from its own result (a chord iteration on the
+            // same Jacobian) while each removes most of what is left: late on walk one
+            // correction took a boundary row's 0.37 to 1.1e-2, still above the filter's
+            // ceiling, so every step twice the last was rejected and the region stayed
+            // at 1e-3.
+            let mut base = trial;
+            for _ in 0..st.max_corrections {
+                let proj_point = projection(&base, &cur.ev.jac);
+                let (qp2, _) = build_qp(
+                    nlp,
+                    &proj_point,
+                    &[],
+                    &eq,
+                    &scale,
+                    &lo,
+                    &hi,
+                    radius,
+                    mu,
+                    reach,
+                    &forced,
+                );
+                let sol2 = qp2.solve();
+                if !matches!(sol2.status, S::Solved | S::AlmostSolved) {
+                    if trace() {
+                        eprintln!("  soc qp: {:?}", sol2.status);
+                    }
+                    break;
+                }
                 let x2: Vec<f64> = (0..n)
-                    .map(|i| (trial.x[i] + sol2.x[i]).clamp(lo[i], hi[i]))
+                    .map(|i| (base.x[i] + sol2.x[i]).clamp(lo[i], hi[i]))
                     .collect();
                 let t2 = at(x2, false);
+                let (before, after) = (penalty_sum(nlp, &base.gs), penalty_sum(nlp, &t2.gs));
                 if trace() {
                     eprintln!(
-                        "  soc: violation {:.3e} -> {:.3e}, cost change {:.3e}",
-                        penalty_sum(nlp, &trial.gs),
-                        penalty_sum(nlp, &t2.gs),
+                        "  soc: violation {before:.3e} -> {after:.3e}, cost change {:.3e}",
                         t2.ev.f - cur.ev.f
                     );
                 }
                 if let Some(v) = judge(&t2) {
                     step = (0..n).fold(0.0f64, |a, i| a.max((t2.x[i] - cur.x[i]).abs()));
-                    trial = t2;
+                    base = t2;
                     verdict = Some(v);
+                    break;
                 }
-            } else if trace() {
-                eprintln!("  soc qp: {:?}", sol2.status);
+                if !finite(&t2) || after > CORRECTION_RATE * before {
+                    break;
+                }
+                base = t2;
             }
+            trial = base;
         }
         let accepted = verdict.is_some();
         if let Some((th_new, actual)) = verdict {
@@ -903,6 +929,9 @@ const SWITCH_KAPPA: f64 = 1.0;
 /// The share of the violation decrease reachable in the region that the step must
 /// achieve before the penalty stays put.
 const STEER_FRACTION: f64 = 0.3;
+/// A further second-order correction is tried only while the last one left at most this
+/// share of the violation it started from.
+const CORRECTION_RATE: f64 = 0.25;
 /// The lowest ceiling on the violation (ℓ1 of the scaled rows) of an accepted step.
 const THETA_FLOOR: f64 = 1e-3;
 
@@ -969,7 +998,7 @@ fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], 
         model_quad,
         mu * (pen_trial - pen_now),
         mu * (slacks - pen_now),
-        nlp.row_family(worst_row),
+        nlp.row_label(worst_row),
         worst
     );
 }

@@ -4,7 +4,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// `min ½ xᵀPx + qᵀx` s.t. equality rows `A_eq x = b_eq`, inequality rows `A_in x ≤ b_in`.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Qp {
     pub n: usize,
     /// Upper-triangular entries of P (i ≤ j); repeated entries add up.
@@ -22,9 +22,10 @@ pub struct QpSolution {
     pub z_eq: Vec<f64>,
     pub z_in: Vec<f64>,
     pub status: SolverStatus,
-    /// Interior-point iterations, and whether the robust retry was needed.
+    /// Interior-point iterations (both solves' when the robust retry was needed).
     pub iterations: u32,
-    pub retried: bool,
+    /// The tight solve's status when the robust retry was needed.
+    pub first_status: Option<SolverStatus>,
 }
 
 impl Qp {
@@ -62,6 +63,10 @@ impl Qp {
             cones.push(SupportedConeT::NonnegativeConeT(m_in));
         }
         // Tighter than the defaults: the SQP reads its convergence off these multipliers.
+        // The stronger static regularisation (compensated by iterative refinement) is
+        // for the KKT systems with many decades in them: with Clarabel's 1e-8, half of
+        // walk's QPs from its 75th iteration on ended in a numerical error after ~15
+        // interior-point iterations and were solved again.
         let tight = DefaultSettings::<f64> {
             verbose: false,
             max_iter: 200,
@@ -69,15 +74,25 @@ impl Qp {
             tol_gap_rel: 1e-10,
             tol_feas: 1e-10,
             tol_ktratio: 1e-8,
+            static_regularization_constant: 1e-7,
+            iterative_refinement_max_iter: 20,
             ..Default::default()
         };
         let first = solve_with(&p, &self.q, &a, &b, &cones, tight, m_eq, n);
         if ok(first.status) {
             return first;
         }
-        // A factorisation that failed at the tight tolerances (nearly dependent rows,
-        // BFGS blocks spanning many decades) usually succeeds with Clarabel's default
-        // tolerances and a stronger static regularisation.
+        if let Some(dir) = std::env::var_os("MULTICONTACT_QP_DUMP") {
+            // For studying the failures offline (`examples/qp_settings.rs`).
+            static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+            let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let path = std::path::Path::new(&dir).join(format!("qp_{k}.json"));
+            if let Ok(f) = std::fs::File::create(&path) {
+                let _ = serde_json::to_writer(std::io::BufWriter::new(f), self);
+            }
+        }
+        // A solve that failed at the tight tolerances (nearly dependent rows, BFGS
+        // blocks spanning many decades) usually succeeds at Clarabel's default ones.
         let robust = DefaultSettings::<f64> {
             verbose: false,
             max_iter: 400,
@@ -86,7 +101,7 @@ impl Qp {
             ..Default::default()
         };
         let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust, m_eq, n);
-        second.retried = true;
+        second.first_status = Some(first.status);
         second.iterations += first.iterations;
         second
     }
@@ -116,7 +131,7 @@ fn solve_with(
                 z_in: vec![0.0; b.len() - m_eq],
                 status: SolverStatus::NumericalError,
                 iterations: 0,
-                retried: false,
+                first_status: None,
             };
         }
     };
@@ -128,6 +143,6 @@ fn solve_with(
         z_in: sol.z[m_eq..].to_vec(),
         status: sol.status,
         iterations: sol.iterations,
-        retried: false,
+        first_status: None,
     }
 }

@@ -274,3 +274,71 @@ fn the_penalty_stays_low_while_the_region_limits_the_step() {
     let top = r.history.iter().map(|h| h.penalty).fold(0.0, f64::max);
     assert!(top <= 1e3, "penalty reached {top:.1e}");
 }
+
+/// `min (x₁ − 3)² + 1e-4 x₂²` s.t. `x₂ = 100 x₁²`, from the origin: the path to the
+/// optimum (1, 100) runs along a parabola whose linearisation is off by `100 d₁²` after
+/// a step `d`, as walk's acceleration-continuity rows are along a phase duration.
+struct Parabola;
+
+impl Nlp for Parabola {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0, -100.0]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0, 100.0]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: (x[0] - 3.0).powi(2) + 1e-4 * x[1] * x[1],
+            grad: vec![2.0 * (x[0] - 3.0), 2e-4 * x[1]],
+            g: vec![x[1] - 100.0 * x[0] * x[0]],
+            jac: vec![(0, 0, -200.0 * x[0]), (0, 1, 1.0)],
+            hess: vec![(0, 0, 2.0), (1, 1, 2e-4)],
+        }
+    }
+}
+
+#[test]
+fn repeated_corrections_let_the_region_grow_along_a_curved_constraint() {
+    let run = |k: usize| {
+        let st = Settings {
+            max_corrections: k,
+            ..Default::default()
+        };
+        solve(&Parabola, &[0.0, 0.0], &st, |_| true)
+    };
+    let (one, three) = (run(1), run(3));
+    eprintln!(
+        "iterations: one correction {}, three {}",
+        one.iterations, three.iterations
+    );
+    for r in [&one, &three] {
+        assert_eq!(r.status, Status::Converged, "{:?}", r.status);
+        // Stationarity is converged to 1e-6 relative to ∇f's components (up to 4 here)
+        // along a constraint of slope 200: x₁ to a few 1e-6, x₂ to 200 times that.
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-5 && (r.x[1] - 100.0).abs() < 2e-3,
+            "{:?}",
+            r.x
+        );
+    }
+    // 67 iterations with one correction per trial step, 34 with up to three.
+    assert!(
+        4 * three.iterations <= 3 * one.iterations,
+        "{} iterations with three corrections, {} with one",
+        three.iterations,
+        one.iterations
+    );
+}
