@@ -3,7 +3,7 @@
 //! variants of Clarabel's settings, printing status, iterations and time of each.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
-use multicontact::solver::qp::Qp;
+use multicontact::solver::qp::{robust_settings, tight_settings, Qp};
 use std::time::Instant;
 
 fn main() {
@@ -43,41 +43,26 @@ fn main() {
         p.nnz(),
         a.nnz()
     );
-    let tight = || DefaultSettings::<f64> {
-        verbose: false,
-        max_iter: 200,
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        tol_ktratio: 1e-8,
-        ..Default::default()
-    };
+    let tight = tight_settings;
     let variants: Vec<(&str, DefaultSettings<f64>)> = vec![
-        ("tight (the planner's first)", tight()),
+        ("the planner's first solve", tight()),
         (
-            "tight, static reg 1e-7, refinement 20",
+            "that at Clarabel's regularisation (1e-8, 10 refinements)",
             DefaultSettings {
-                static_regularization_constant: 1e-7,
-                iterative_refinement_max_iter: 20,
+                static_regularization_constant: 1e-8,
+                iterative_refinement_max_iter: 10,
                 ..tight()
             },
         ),
         (
-            "tight, no equilibration",
+            "that without equilibration",
             DefaultSettings {
                 equilibrate_enable: false,
                 ..tight()
             },
         ),
         (
-            "tight, equilibration 50 iterations",
-            DefaultSettings {
-                equilibrate_max_iter: 50,
-                ..tight()
-            },
-        ),
-        (
-            "tight at 1e-8",
+            "that at tolerances of 1e-8",
             DefaultSettings {
                 tol_gap_abs: 1e-8,
                 tol_gap_rel: 1e-8,
@@ -85,23 +70,7 @@ fn main() {
                 ..tight()
             },
         ),
-        (
-            "defaults, static reg 1e-7, refinement 20 (the retry)",
-            DefaultSettings {
-                verbose: false,
-                max_iter: 400,
-                static_regularization_constant: 1e-7,
-                iterative_refinement_max_iter: 20,
-                ..Default::default()
-            },
-        ),
-        (
-            "tight, verbose",
-            DefaultSettings {
-                verbose: std::env::var_os("VERBOSE").is_some(),
-                ..tight()
-            },
-        ),
+        ("the planner's retry", robust_settings()),
     ];
     for (name, st) in variants {
         let t = Instant::now();

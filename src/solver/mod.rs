@@ -69,6 +69,15 @@ pub trait Nlp {
     fn row_label(&self, row: usize) -> String {
         self.row_family(row)
     }
+    /// The length of variable `i` that counts as one unit of trust-region radius (the
+    /// region is `|dᵢ| ≤ radius · scaleᵢ`).
+    fn variable_scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+    /// A name for variable `i`, for traces.
+    fn variable_label(&self, i: usize) -> String {
+        format!("x[{i}]")
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -295,7 +304,7 @@ pub fn solve<N: Nlp>(
             continue;
         }
         let d = &sol.x[..n];
-        let step = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let step = scaled_step(nlp, d);
         // Multipliers of the scaled rows.
         let mut lam = vec![0.0; m];
         for (k, &row) in map.rows.iter().enumerate() {
@@ -414,7 +423,8 @@ pub fn solve<N: Nlp>(
                     );
                 }
                 if let Some(v) = judge(&t2) {
-                    step = (0..n).fold(0.0f64, |a, i| a.max((t2.x[i] - cur.x[i]).abs()));
+                    let dx: Vec<f64> = (0..n).map(|i| t2.x[i] - cur.x[i]).collect();
+                    step = scaled_step(nlp, &dx);
                     base = t2;
                     verdict = Some(v);
                     break;
@@ -554,6 +564,13 @@ pub fn solve<N: Nlp>(
         cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
     }
     finish(nlp, cur, status, iterations, start, history)
+}
+
+/// `max |dᵢ| / scaleᵢ`: a step's length in units of the trust region.
+fn scaled_step<N: Nlp>(nlp: &N, d: &[f64]) -> f64 {
+    d.iter()
+        .enumerate()
+        .fold(0.0f64, |a, (i, v)| a.max(v.abs() / nlp.variable_scale(i)))
 }
 
 /// Whether the penalty must rise (the steering rule of Byrd, Nocedal & Waltz, 2008):
@@ -871,8 +888,9 @@ fn build_qp<N: Nlp>(
     }
     // Bounds and trust region on d.
     for i in 0..n {
-        let up = (hi[i] - cur.x[i]).min(radius);
-        let dn = (cur.x[i] - lo[i]).min(radius);
+        let r = radius * nlp.variable_scale(i);
+        let up = (hi[i] - cur.x[i]).min(r);
+        let dn = (cur.x[i] - lo[i]).min(r);
         qp.ineq.push((nrow, i, 1.0));
         b_in.push(up.max(0.0));
         nrow += 1;
@@ -988,9 +1006,12 @@ fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], 
             (worst, worst_row) = (v, r);
         }
     }
+    let longest = (0..n).fold(0, |a, i| if x[i].abs() > x[a].abs() { i } else { a });
     eprintln!(
-        "  split: Δf {:.3e} model {:.3e} (lin {:.3e}, cost quad {:.3e}, model quad {:.3e}); \
+        "  split: longest {} {:+.2e}; Δf {:.3e} model {:.3e} (lin {:.3e}, cost quad {:.3e}, model quad {:.3e}); \
          μΔpen {:.3e} model {:.3e}; worst row {} +{:.2e}",
+        nlp.variable_label(longest),
+        x[longest],
         trial.ev.f - cur.ev.f,
         lin + quad,
         lin,

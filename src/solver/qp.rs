@@ -62,23 +62,7 @@ impl Qp {
         if m_in > 0 {
             cones.push(SupportedConeT::NonnegativeConeT(m_in));
         }
-        // Tighter than the defaults: the SQP reads its convergence off these multipliers.
-        // The stronger static regularisation (compensated by iterative refinement) is
-        // for the KKT systems with many decades in them: with Clarabel's 1e-8, half of
-        // walk's QPs from its 75th iteration on ended in a numerical error after ~15
-        // interior-point iterations and were solved again.
-        let tight = DefaultSettings::<f64> {
-            verbose: false,
-            max_iter: 200,
-            tol_gap_abs: 1e-10,
-            tol_gap_rel: 1e-10,
-            tol_feas: 1e-10,
-            tol_ktratio: 1e-8,
-            static_regularization_constant: 1e-7,
-            iterative_refinement_max_iter: 20,
-            ..Default::default()
-        };
-        let first = solve_with(&p, &self.q, &a, &b, &cones, tight, m_eq, n);
+        let first = solve_with(&p, &self.q, &a, &b, &cones, tight_settings(), m_eq, n);
         if ok(first.status) {
             return first;
         }
@@ -91,19 +75,41 @@ impl Qp {
                 let _ = serde_json::to_writer(std::io::BufWriter::new(f), self);
             }
         }
-        // A solve that failed at the tight tolerances (nearly dependent rows, BFGS
-        // blocks spanning many decades) usually succeeds at Clarabel's default ones.
-        let robust = DefaultSettings::<f64> {
-            verbose: false,
-            max_iter: 400,
-            static_regularization_constant: 1e-7,
-            iterative_refinement_max_iter: 20,
-            ..Default::default()
-        };
-        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust, m_eq, n);
+        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust_settings(), m_eq, n);
         second.first_status = Some(first.status);
         second.iterations += first.iterations;
         second
+    }
+}
+
+/// The first solve's settings: tighter than the defaults, because the SQP reads its
+/// convergence off these multipliers. The stronger static regularisation (compensated
+/// by iterative refinement) is for the KKT systems with many decades in them: with Clarabel's 1e-8, half of
+/// walk's QPs from its 75th iteration on ended in a numerical error after ~15
+/// interior-point iterations and were solved again.
+pub fn tight_settings() -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        verbose: false,
+        max_iter: 200,
+        tol_gap_abs: 1e-10,
+        tol_gap_rel: 1e-10,
+        tol_feas: 1e-10,
+        tol_ktratio: 1e-8,
+        static_regularization_constant: 1e-7,
+        iterative_refinement_max_iter: 20,
+        ..Default::default()
+    }
+}
+
+/// The retry's settings: a solve that failed at the tight tolerances (nearly dependent
+/// rows, BFGS blocks spanning many decades) usually succeeds at Clarabel's defaults.
+pub fn robust_settings() -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        verbose: false,
+        max_iter: 400,
+        static_regularization_constant: 1e-7,
+        iterative_refinement_max_iter: 20,
+        ..Default::default()
     }
 }
 

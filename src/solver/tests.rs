@@ -342,3 +342,55 @@ fn repeated_corrections_let_the_region_grow_along_a_curved_constraint() {
         one.iterations
     );
 }
+
+/// `min (x − 10)² + (y − 10)²` with y's trust region a tenth of x's.
+struct Scaled;
+
+impl Nlp for Scaled {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0, -100.0]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0, 100.0]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn variable_scale(&self, i: usize) -> f64 {
+        [1.0, 0.1][i]
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: (x[0] - 10.0).powi(2) + (x[1] - 10.0).powi(2),
+            grad: vec![2.0 * (x[0] - 10.0), 2.0 * (x[1] - 10.0)],
+            // x + y ≤ 100: never active, so the region alone bounds the steps.
+            g: vec![x[0] + x[1] - 100.0],
+            jac: vec![(0, 0, 1.0), (0, 1, 1.0)],
+            hess: vec![(0, 0, 2.0), (1, 1, 2.0)],
+        }
+    }
+}
+
+#[test]
+fn the_trust_region_is_scaled_per_variable() {
+    let st = Settings {
+        max_iterations: 1,
+        ..Default::default()
+    };
+    let r = solve(&Scaled, &[0.0, 0.0], &st, |_| true);
+    let radius = st.initial_radius;
+    assert!((r.x[0] - radius).abs() < 1e-6, "{:?}", r.x);
+    assert!((r.x[1] - 0.1 * radius).abs() < 1e-6, "{:?}", r.x);
+    let r = solve(&Scaled, &[0.0, 0.0], &Settings::default(), |_| true);
+    assert_eq!(r.status, Status::Converged);
+    assert!((r.x[0] - 10.0).abs() < 1e-6 && (r.x[1] - 10.0).abs() < 1e-6, "{:?}", r.x);
+}
