@@ -3,17 +3,7 @@
 
 use super::{BlockKind, Problem};
 use crate::solver::{Nlp, NlpEval};
-use crate::trajectory::params::ParamKind;
 use std::ops::Range;
-
-/// Seconds of phase duration per unit of trust-region radius (control points and ln β
-/// move one radian or one unit per unit). A duration rescales every time derivative of
-/// its phase, so the acceleration-continuity rows are far more curved along it than
-/// along a control point: with the same region for both, walk's rejected steps were
-/// those rows broken by the duration's move, and the region shrank for every variable.
-/// At 0.1 walk's cost after 100 iterations was 0.41 (scaled) against 0.55 at 1, lower
-/// than 250 iterations had reached.
-pub const DURATION_TRUST_SCALE: f64 = 0.1;
 
 impl Problem {
     /// `Σ_j (τ_max,j / 10)² · Σ T_initial` (N² m² s): the cost's unit in the solver.
@@ -62,12 +52,6 @@ impl Nlp for Problem {
     }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()
-    }
-    fn variable_scale(&self, i: usize) -> f64 {
-        match self.map.kinds[i] {
-            ParamKind::Duration { .. } => DURATION_TRUST_SCALE,
-            _ => 1.0,
-        }
     }
     fn variable_label(&self, i: usize) -> String {
         self.map.describe(&self.sc, i)

@@ -338,7 +338,7 @@ pub fn solve<N: Nlp>(
             history.push(rec);
             break;
         }
-        let theta = penalty_sum(nlp, &cur.gs);
+        let theta = filter_violation(penalty_sum(nlp, &cur.gs));
         let dq = model_cost_reduction(&cur, &qp, &sol.x, n);
         let slack = map.slack_sum(&sol.x);
         // Filter switching rule (Fletcher, Leyffer & Toint): a step that promises a cost
@@ -349,7 +349,7 @@ pub fn solve<N: Nlp>(
             if !finite(t) {
                 return None;
             }
-            let th = penalty_sum(nlp, &t.gs);
+            let th = filter_violation(penalty_sum(nlp, &t.gs));
             // From a feasible point, a feasibility step may raise the cost only by about
             // what its model predicted: a violation of 1e-14 falling to 0 let a step raise
             // the cost by 9e-9 (predicted 6e-12), and a warm start from a converged
@@ -950,8 +950,22 @@ const STEER_FRACTION: f64 = 0.3;
 /// A further second-order correction is tried only while the last one left at most this
 /// share of the violation it started from.
 const CORRECTION_RATE: f64 = 0.25;
+/// ℓ1 violations (scaled) at or below this are round-off.
+const THETA_ROUNDOFF: f64 = 1e-12;
 /// The lowest ceiling on the violation (ℓ1 of the scaled rows) of an accepted step.
 const THETA_FLOOR: f64 = 1e-3;
+
+/// The violation the filter compares: round-off counts as none. On the balance fixture
+/// a feasibility step had entered (1.4e-20, f) in the filter; every later step raised
+/// the violation to 1e-19-1e-18 while lowering the cost by less than that entry's, so
+/// each was rejected and the region shrank to 1e-7 short of convergence.
+fn filter_violation(theta: f64) -> f64 {
+    if theta <= THETA_ROUNDOFF {
+        0.0
+    } else {
+        theta
+    }
+}
 
 /// Whether `(θ, f)` is acceptable to every entry of `filter`: it must have a clearly
 /// smaller violation or a clearly smaller cost than each.

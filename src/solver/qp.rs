@@ -95,8 +95,6 @@ pub fn tight_settings() -> DefaultSettings<f64> {
         tol_gap_rel: 1e-10,
         tol_feas: 1e-10,
         tol_ktratio: 1e-8,
-        static_regularization_constant: 1e-7,
-        iterative_refinement_max_iter: 20,
         ..Default::default()
     }
 }

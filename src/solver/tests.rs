@@ -392,5 +392,9 @@ fn the_trust_region_is_scaled_per_variable() {
     assert!((r.x[1] - 0.1 * radius).abs() < 1e-6, "{:?}", r.x);
     let r = solve(&Scaled, &[0.0, 0.0], &Settings::default(), |_| true);
     assert_eq!(r.status, Status::Converged);
-    assert!((r.x[0] - 10.0).abs() < 1e-6 && (r.x[1] - 10.0).abs() < 1e-6, "{:?}", r.x);
+    assert!(
+        (r.x[0] - 10.0).abs() < 1e-6 && (r.x[1] - 10.0).abs() < 1e-6,
+        "{:?}",
+        r.x
+    );
 }
