@@ -47,10 +47,10 @@ fn main() {
     let variants: Vec<(&str, DefaultSettings<f64>)> = vec![
         ("the planner's first solve", tight()),
         (
-            "that at Clarabel's regularisation (1e-8, 10 refinements)",
+            "that at the retry's regularisation (1e-7, 20 refinements)",
             DefaultSettings {
-                static_regularization_constant: 1e-8,
-                iterative_refinement_max_iter: 10,
+                static_regularization_constant: 1e-7,
+                iterative_refinement_max_iter: 20,
                 ..tight()
             },
         ),

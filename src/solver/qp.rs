@@ -83,10 +83,10 @@ impl Qp {
 }
 
 /// The first solve's settings: tighter than the defaults, because the SQP reads its
-/// convergence off these multipliers. The stronger static regularisation (compensated
-/// by iterative refinement) is for the KKT systems with many decades in them: with Clarabel's 1e-8, half of
-/// walk's QPs from its 75th iteration on ended in a numerical error after ~15
-/// interior-point iterations and were solved again.
+/// convergence off these multipliers. At Clarabel's static regularisation of 1e-8 about
+/// half of walk's QPs from its 75th iteration on end in a numerical error and are solved
+/// again with [`robust_settings`]; the retry's 1e-7 here instead made the multipliers too
+/// inaccurate for the stationarity test (the balance fixture stalled at 1.3e-3).
 pub fn tight_settings() -> DefaultSettings<f64> {
     DefaultSettings::<f64> {
         verbose: false,
@@ -100,7 +100,8 @@ pub fn tight_settings() -> DefaultSettings<f64> {
 }
 
 /// The retry's settings: a solve that failed at the tight tolerances (nearly dependent
-/// rows, BFGS blocks spanning many decades) usually succeeds at Clarabel's defaults.
+/// rows, BFGS blocks spanning many decades) usually succeeds at Clarabel's default
+/// tolerances with a stronger static regularisation.
 pub fn robust_settings() -> DefaultSettings<f64> {
     DefaultSettings::<f64> {
         verbose: false,
