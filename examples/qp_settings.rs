@@ -71,6 +71,24 @@ fn main() {
             },
         ),
         ("the planner's retry", robust_settings()),
+        (
+            "tight, gap 1e-14",
+            DefaultSettings {
+                tol_gap_abs: 1e-14,
+                tol_gap_rel: 1e-12,
+                tol_feas: 1e-12,
+                ..tight()
+            },
+        ),
+        (
+            "tight, reg 1e-11",
+            DefaultSettings {
+                static_regularization_constant: 1e-11,
+                tol_gap_abs: 1e-14,
+                tol_gap_rel: 1e-12,
+                ..tight()
+            },
+        ),
     ];
     for (name, st) in variants {
         let t = Instant::now();
@@ -85,4 +103,24 @@ fn main() {
             sol.obj_val
         );
     }
+    // The objective scaled to a unit gradient: Clarabel's absolute gap tolerance then
+    // means the same on a small cost as on a large one.
+    let sigma = 1.0 / qp.q.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
+    let mut ps = p.clone();
+    for v in ps.nzval.iter_mut() {
+        *v *= sigma;
+    }
+    let qs: Vec<f64> = qp.q.iter().map(|v| v * sigma).collect();
+    let t = Instant::now();
+    let mut s = DefaultSolver::new(&ps, &qs, &a, &b, &cones, tight()).expect("solver");
+    s.solve();
+    let sol = &s.solution;
+    println!(
+        "{:55} {:?} in {} iterations, {:.0} ms, objective {:.6e}",
+        format!("the first solve, objective × {sigma:.1e}"),
+        sol.status,
+        sol.iterations,
+        t.elapsed().as_secs_f64() * 1e3,
+        sol.obj_val / sigma
+    );
 }

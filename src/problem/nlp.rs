@@ -3,7 +3,16 @@
 
 use super::{BlockKind, Problem};
 use crate::solver::{Nlp, NlpEval};
+use crate::trajectory::params::ParamKind;
 use std::ops::Range;
+
+/// A phase duration moves a tenth as far per step as the other variables (seconds
+/// against radians). Every time derivative scales with `1/T`, so the rows most curved
+/// along a step are the ones that hold `c''/T²` (acceleration continuity at the phase
+/// boundaries): walk's late steps broke them by 0.37 at a step of 2e-3, and the region
+/// stayed at 5e-4-2e-3 for every variable. With durations at a tenth, walk reached a
+/// cost of 4 083 after 250 iterations against 5 255 (README, "Session 7").
+const DURATION_TRUST_SCALE: f64 = 0.1;
 
 impl Problem {
     /// `Σ_j (τ_max,j / 10)² · Σ T_initial` (N² m² s): the cost's unit in the solver.
@@ -52,6 +61,12 @@ impl Nlp for Problem {
     }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()
+    }
+    fn variable_scale(&self, i: usize) -> f64 {
+        match self.map.kinds[i] {
+            ParamKind::Duration { .. } => DURATION_TRUST_SCALE,
+            _ => 1.0,
+        }
     }
     fn variable_label(&self, i: usize) -> String {
         self.map.describe(&self.sc, i)
