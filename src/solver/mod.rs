@@ -427,20 +427,44 @@ pub fn solve<N: Nlp>(
             let mut base = trial;
             for _ in 0..st.max_corrections {
                 let proj_point = projection(&base, &cur.ev.jac);
-                let (qp2, _) = build_qp(
-                    nlp,
-                    &proj_point,
-                    &[],
-                    &eq,
-                    &scale,
-                    &lo,
-                    &hi,
-                    radius,
-                    mu,
-                    reach,
-                    &forced,
-                );
-                let sol2 = qp2.solve();
+                // Only the rows active or violated at the trial point: the projection is
+                // short, and a row it breaks that was left out is put back and the QP
+                // re-solved (as for the step). With the step's reach, each correction
+                // was a QP of the step's size, and walk spent more time on its 379
+                // corrections than on its 250 steps.
+                let mut soc_forced = forced.clone();
+                let solve_soc = |soc_forced: &[bool]| {
+                    let (qp2, map2) = build_qp(
+                        nlp,
+                        &proj_point,
+                        &[],
+                        &eq,
+                        &scale,
+                        &lo,
+                        &hi,
+                        radius,
+                        mu,
+                        SOC_REACH.min(reach),
+                        soc_forced,
+                    );
+                    (qp2.solve(), map2)
+                };
+                let (mut sol2, mut map2) = solve_soc(&soc_forced);
+                for _ in 0..3 {
+                    if !matches!(sol2.status, S::Solved | S::AlmostSolved)
+                        || missed_rows(
+                            &proj_point,
+                            &map2,
+                            &sol2.x[..n],
+                            &scale,
+                            &eq,
+                            &mut soc_forced,
+                        ) == 0
+                    {
+                        break;
+                    }
+                    (sol2, map2) = solve_soc(&soc_forced);
+                }
                 if !matches!(sol2.status, S::Solved | S::AlmostSolved) {
                     if trace() {
                         eprintln!("  soc qp: {:?}", sol2.status);
@@ -978,6 +1002,9 @@ fn missed_rows(
     count
 }
 
+/// The reach of a second-order correction's QP (see `solve`): rows within this of
+/// holding at the trial point, per unit of their Jacobian's ℓ1 norm.
+const SOC_REACH: f64 = 1e-6;
 /// Filter margins: a point must beat every entry by this fraction of the violation.
 const GAMMA: f64 = 1e-5;
 /// Fraction of the predicted cost decrease an f-type step must achieve.
