@@ -1,6 +1,7 @@
 //! `cargo run --release --example qp_settings -- QP.json`: solves a QP dumped by the
-//! planner (`MULTICONTACT_QP_DUMP=DIR` writes DIR/qp_K.json whenever the tight solve fails) with
-//! variants of Clarabel's settings, printing status, iterations and time of each.
+//! planner (`MULTICONTACT_QP_DUMP=DIR` writes DIR/qp_K.json whenever the tight solve fails,
+//! DIR/qp_K_both.json when the retry failed too) with variants of Clarabel's settings,
+//! printing status, iterations, time and objective of each.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
 use multicontact::solver::qp::{robust_settings, tight_settings, Qp};
@@ -71,6 +72,35 @@ fn main() {
             },
         ),
         ("the planner's retry", robust_settings()),
+        (
+            "the retry without equilibration",
+            DefaultSettings {
+                equilibrate_enable: false,
+                ..robust_settings()
+            },
+        ),
+        (
+            "the retry at regularisation 1e-6",
+            DefaultSettings {
+                static_regularization_constant: 1e-6,
+                ..robust_settings()
+            },
+        ),
+        (
+            "the retry at 1e-5, 50 refinements",
+            DefaultSettings {
+                static_regularization_constant: 1e-5,
+                iterative_refinement_max_iter: 50,
+                ..robust_settings()
+            },
+        ),
+        (
+            "the retry, 1000 iterations",
+            DefaultSettings {
+                max_iter: 1000,
+                ..robust_settings()
+            },
+        ),
         (
             "tight, gap 1e-14",
             DefaultSettings {

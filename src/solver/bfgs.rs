@@ -66,13 +66,80 @@ impl BlockBfgs {
             .map(|i| theta * y[i] + (1.0 - theta) * bs[i])
             .collect();
         let sr: f64 = s.iter().zip(&r).map(|(a, b)| a * b).sum();
-        if sr <= 1e-16 {
+        let rr: f64 = r.iter().map(|v| v * v).sum();
+        if sr <= 1e-8 * (ss * rr).sqrt() {
             return;
         }
+        let old = self.b.clone();
         for i in 0..n {
             for j in 0..n {
                 self.b[i * n + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
             }
+        }
+        // Damping keeps the block positive definite only in exact arithmetic: on walk a
+        // block whose entries had grown to 1e11 turned indefinite (a diagonal of
+        // −2.3e12), and from then on every QP's P was, so Clarabel failed on most of
+        // them and finally on every region size. An update that loses definiteness is
+        // refused.
+        if !positive_definite(&self.b, n) {
+            self.b = old;
+        }
+    }
+}
+
+/// Whether the symmetric `n × n` row-major `a` has a Cholesky factor whose pivots are
+/// all above 1e-14 of its largest diagonal entry.
+fn positive_definite(a: &[f64], n: usize) -> bool {
+    let dmax = (0..n).map(|i| a[i * n + i]).fold(0.0f64, f64::max);
+    if !(dmax > 0.0 && dmax.is_finite()) {
+        return false;
+    }
+    let mut l = vec![0.0; n * n];
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= l[j * n + k] * l[j * n + k];
+        }
+        if !(d > 1e-14 * dmax) {
+            return false;
+        }
+        let d = d.sqrt();
+        l[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= l[i * n + k] * l[j * n + k];
+            }
+            l[i * n + j] = v / d;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn definiteness_is_judged_by_cholesky() {
+        assert!(positive_definite(&[2.0, 1.0, 1.0, 2.0], 2));
+        assert!(!positive_definite(&[1.0, 2.0, 2.0, 1.0], 2));
+        assert!(!positive_definite(&[1.0, 0.0, 0.0, -1e-3], 2));
+        assert!(!positive_definite(&[f64::NAN, 0.0, 0.0, 1.0], 2));
+    }
+
+    #[test]
+    fn updates_at_wildly_different_scales_leave_the_block_definite() {
+        // Steps along one direction with curvature 1e12, along the other 1e-3, and
+        // nearly parallel steps in between: the round-off regime of walk's blocks.
+        let mut b = BlockBfgs::new(vec![0, 1], 1e-3);
+        let h = [1e12, 0.0, 0.0, 1e-3];
+        for k in 0..200 {
+            let a = (k as f64 * 0.37).sin();
+            let s = [1e-6 * a, 1.0 + 1e-9 * a];
+            let y = [h[0] * s[0] + h[1] * s[1], h[2] * s[0] + h[3] * s[1]];
+            b.update(&s, &y);
+            assert!(positive_definite(&b.b, 2), "after update {k}: {:?}", b.b);
         }
     }
 }

@@ -20,9 +20,13 @@
 //! Tolerances (on constraints scaled by their units, see [`Nlp::row_scale`]):
 //! converged when the largest scaled violation is at most `feasibility_tol`, the QP
 //! predicts a cost change of at most `optimality_tol · (1 + |f|)` (or a step under
-//! 1e-10) and the scaled stationarity residual
-//! `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` with the QP's multipliers is at most
-//! `stationarity_tol`.
+//! 1e-10), the scaled stationarity residual
+//! `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` is at most `stationarity_tol` (1e-6) and
+//! every multiplier times its row's or bound's slack is at most `complementarity_tol`
+//! (1e-8, in the scaled cost's unit). The multipliers are the step QP's (ν: its bound
+//! rows' where the bound, not the region, is the tighter); when those fail the test at
+//! a point that is otherwise settled, the point's least-squares multipliers under the
+//! complementarity caps are tried (`kkt`).
 
 pub mod bfgs;
 mod kkt;

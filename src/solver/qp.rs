@@ -66,16 +66,21 @@ impl Qp {
         if ok(first.status) {
             return first;
         }
+        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust_settings(), m_eq, n);
         if let Some(dir) = std::env::var_os("MULTICONTACT_QP_DUMP") {
-            // For studying the failures offline (`examples/qp_settings.rs`).
+            // For studying the failures offline (`examples/qp_settings.rs`); `_both` when
+            // the retry failed too.
             static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
             let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let path = std::path::Path::new(&dir).join(format!("qp_{k}.json"));
-            if let Ok(f) = std::fs::File::create(&path) {
+            let name = if ok(second.status) {
+                format!("qp_{k}.json")
+            } else {
+                format!("qp_{k}_both.json")
+            };
+            if let Ok(f) = std::fs::File::create(std::path::Path::new(&dir).join(name)) {
                 let _ = serde_json::to_writer(std::io::BufWriter::new(f), self);
             }
         }
-        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust_settings(), m_eq, n);
         second.first_status = Some(first.status);
         second.iterations += first.iterations;
         second
