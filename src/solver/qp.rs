@@ -88,10 +88,11 @@ impl Qp {
 }
 
 /// The first solve's settings: tighter than the defaults, because the SQP reads its
-/// convergence off these multipliers. At Clarabel's static regularisation of 1e-8 about
-/// half of walk's QPs from its 75th iteration on end in a numerical error and are solved
-/// again with [`robust_settings`]; the retry's 1e-7 here instead made the multipliers too
-/// inaccurate for the stationarity test (the balance fixture stalled at 1.3e-3).
+/// convergence off these multipliers. Until session 7 about half of walk's QPs from its
+/// 75th iteration on ended in a numerical error here and were solved again with
+/// [`robust_settings`]: an indefinite quasi-Newton block (see `bfgs`), not the settings.
+/// The retry's 1e-7 here instead made the multipliers too inaccurate for the
+/// stationarity test (the balance fixture stalled at 1.3e-3).
 pub fn tight_settings() -> DefaultSettings<f64> {
     DefaultSettings::<f64> {
         verbose: false,
