@@ -91,7 +91,7 @@ impl BlockBfgs {
 /// all above 1e-14 of its largest diagonal entry.
 fn positive_definite(a: &[f64], n: usize) -> bool {
     let dmax = (0..n).map(|i| a[i * n + i]).fold(0.0f64, f64::max);
-    if !(dmax > 0.0 && dmax.is_finite()) {
+    if dmax.is_nan() || dmax <= 0.0 || dmax.is_infinite() {
         return false;
     }
     let mut l = vec![0.0; n * n];
@@ -100,7 +100,7 @@ fn positive_definite(a: &[f64], n: usize) -> bool {
         for k in 0..j {
             d -= l[j * n + k] * l[j * n + k];
         }
-        if !(d > 1e-14 * dmax) {
+        if d.is_nan() || d <= 1e-14 * dmax {
             return false;
         }
         let d = d.sqrt();
