@@ -11,7 +11,8 @@ use std::ops::Range;
 /// along a step are the ones that hold `c''/T²` (acceleration continuity at the phase
 /// boundaries): walk's late steps broke them by 0.37 at a step of 2e-3, and the region
 /// stayed at 5e-4-2e-3 for every variable. With durations at a tenth, walk reached a
-/// cost of 4 083 after 250 iterations against 5 255 (README, "Session 7").
+/// cost of 4 439 after 250 iterations in 628 s, against 5 255 in 767 s (README,
+/// "Session 7").
 const DURATION_TRUST_SCALE: f64 = 0.1;
 
 impl Problem {

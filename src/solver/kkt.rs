@@ -1,6 +1,7 @@
-//! The KKT test of a point by its best multipliers: is there a (λ, ν) that makes the
-//! scaled Lagrangian's gradient vanish to tolerance while every multiplier times its
-//! row's slack stays within the complementarity tolerance?
+//! The KKT measures of an iterate: stationarity and complementarity with the step QP's
+//! multipliers (`qp_residuals`), and the test of a point by its best multipliers: is
+//! there a (λ, ν) that makes the scaled Lagrangian's gradient vanish to tolerance while
+//! every multiplier times its row's slack stays within the complementarity tolerance?
 //!
 //! Why not only the step's QP multipliers: near a solution they carry the model's
 //! `H d` and the interior-point solve's inaccuracy. On the balance fixture, restarted
@@ -9,7 +10,8 @@
 //! the 3e-6 step that came with it read as a stationarity of 1.9e-5. The least-squares
 //! multipliers judge the point itself.
 
-use super::qp::Qp;
+use super::qp::{Qp, QpSolution};
+use super::{trace, Nlp, Point, RowMap};
 use clarabel::solver::SolverStatus;
 
 /// Rows and bounds farther than this from holding as equalities carry no multiplier
@@ -124,9 +126,112 @@ pub fn least_squares_stationarity(p: &KktPoint, complementarity_tol: f64) -> Opt
             r[var] += sign * sol.x[n + k];
         }
     }
-    let gmax = p.grad.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    let jmax = jl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    Some(r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / gmax.max(jmax))
+    Some(relative_residual(&r, p.grad, &jl))
+}
+
+/// `‖r‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)`: relative to the larger of the two terms that must
+/// cancel, since their sum can be no more accurate than the multipliers times the
+/// Jacobian (with degree-7 splines entries reach 1e3-1e4, and a converged balance plan
+/// read 1e-5 against ∇f alone).
+fn relative_residual(r: &[f64], grad: &[f64], jl: &[f64]) -> f64 {
+    let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    inf(r) / inf(grad).max(inf(jl)).max(1.0)
+}
+
+/// The QP's multipliers of the variable bounds, `(ν, distance)` per variable: ν > 0
+/// pushes against the upper bound, ν < 0 against the lower, and `distance` is how far
+/// the point is from that bound. A row the trust region made tighter than the bound
+/// gives no multiplier: the region is the method's, not the NLP's.
+pub(super) fn bound_multipliers<N: Nlp>(
+    nlp: &N,
+    cur: &Point,
+    qp: &Qp,
+    sol: &QpSolution,
+    lo: &[f64],
+    hi: &[f64],
+    radius: f64,
+) -> Vec<(f64, f64)> {
+    let n = nlp.n();
+    // The bound rows are the QP's last 2n (see `build_qp`).
+    let first = qp.b_in.len() - 2 * n;
+    (0..n)
+        .map(|i| {
+            let r = radius * nlp.variable_scale(i);
+            let (up, dn) = (hi[i] - cur.x[i], cur.x[i] - lo[i]);
+            let zu = if up <= r {
+                sol.z_in[first + 2 * i]
+            } else {
+                0.0
+            };
+            let zd = if dn <= r {
+                sol.z_in[first + 2 * i + 1]
+            } else {
+                0.0
+            };
+            if zu >= zd {
+                (zu - zd, up.max(0.0))
+            } else {
+                (zu - zd, dn.max(0.0))
+            }
+        })
+        .collect()
+}
+
+/// `(stationarity, complementarity)` of the scaled KKT system with the QP's
+/// multipliers: `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` and the largest product of
+/// a multiplier with its row's (or bound's) slack.
+///
+/// Why the bounds' multipliers come from the QP: the interior-point solve leaves a
+/// bound the point nearly touches with a small multiplier and a small slack. The
+/// balance fixture's knee came to within 2e-6 rad of its limit, where the bound row
+/// carried 1.8e-6 (a product of 3.6e-12); counting a bound only when the point was
+/// on it to 1e-9 read that as a stationarity of 1.8e-6, and the iterates crept towards
+/// the limit by 2e-10 per iteration for 200 iterations. Complementarity is the test
+/// that tells such a point from one the bound does not explain.
+pub(super) fn qp_residuals<N: Nlp>(
+    nlp: &N,
+    cur: &Point,
+    lam: &[f64],
+    bounds: &[(f64, f64)],
+    map: &RowMap,
+    scale: &[f64],
+    eq: &[bool],
+) -> (f64, f64) {
+    let n = nlp.n();
+    let mut r = cur.ev.grad.clone();
+    let mut jl = vec![0.0; n];
+    for &(row, c, v) in &cur.ev.jac {
+        jl[c] += lam[row] * v * scale[row];
+    }
+    for i in 0..n {
+        r[i] += jl[i] + bounds[i].0;
+    }
+    if trace() {
+        let wi = (0..n)
+            .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()))
+            .unwrap_or(0);
+        let wv = r.get(wi).map_or(0.0, |v| v.abs());
+        eprintln!(
+            "  stat: worst {} residual {wv:.2e} (grad {:.2e}, Jᵀλ {:.2e}, bound ν {:.2e} at {:.2e})",
+            nlp.variable_label(wi),
+            cur.ev.grad[wi],
+            jl[wi],
+            bounds[wi].0,
+            bounds[wi].1
+        );
+    }
+    let stationarity = relative_residual(&r, &cur.ev.grad, &jl);
+    let rows = map
+        .rows
+        .iter()
+        .filter(|&&row| !eq[row])
+        .map(|&row| (lam[row] * cur.gs[row].min(0.0)).abs());
+    let complementarity = bounds
+        .iter()
+        .map(|&(nu, dist)| (nu * dist).abs())
+        .chain(rows)
+        .fold(0.0f64, f64::max);
+    (stationarity, complementarity)
 }
 
 enum Col {

@@ -331,9 +331,9 @@ pub fn solve<N: Nlp>(
             .fold(0.0f64, f64::max);
         let pred = model_cost_reduction(&cur, &qp, &sol.x, n);
         // The KKT measures of the scaled NLP at the current point.
-        let bounds = bound_multipliers(nlp, &cur, &qp, &sol, &lo, &hi, radius);
+        let bounds = kkt::bound_multipliers(nlp, &cur, &qp, &sol, &lo, &hi, radius);
         let (mut stationarity, mut complementarity) =
-            kkt_residuals(nlp, &cur, &lam, &bounds, &map, &scale, &eq);
+            kkt::qp_residuals(nlp, &cur, &lam, &bounds, &map, &scale, &eq);
         let settled = viol <= st.feasibility_tol
             && (pred.abs() <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10);
         if settled
@@ -934,11 +934,7 @@ fn build_qp<N: Nlp>(
                 qp.eq.push((k, sl, -1.0));
                 qp.eq.push((k, sl + 1, 1.0));
             }
-            qp.b_eq[k] = if sl == usize::MAX && std::env::var_os("MC_B0").is_some() {
-                0.0
-            } else {
-                -cur.gs[r]
-            };
+            qp.b_eq[k] = -cur.gs[r];
         } else {
             // g + J d − t ≤ 0
             if sl != usize::MAX {
@@ -1107,114 +1103,6 @@ fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], 
         nlp.row_label(worst_row),
         worst
     );
-}
-
-/// The QP's multipliers of the variable bounds, `(ν, distance)` per variable: ν > 0
-/// pushes against the upper bound, ν < 0 against the lower, and `distance` is how far
-/// the point is from that bound. A row the trust region made tighter than the bound
-/// gives no multiplier: the region is the method's, not the NLP's.
-fn bound_multipliers<N: Nlp>(
-    nlp: &N,
-    cur: &Point,
-    qp: &Qp,
-    sol: &qp::QpSolution,
-    lo: &[f64],
-    hi: &[f64],
-    radius: f64,
-) -> Vec<(f64, f64)> {
-    let n = nlp.n();
-    // The bound rows are the QP's last 2n (see `build_qp`).
-    let first = qp.b_in.len() - 2 * n;
-    (0..n)
-        .map(|i| {
-            let r = radius * nlp.variable_scale(i);
-            let (up, dn) = (hi[i] - cur.x[i], cur.x[i] - lo[i]);
-            let zu = if up <= r {
-                sol.z_in[first + 2 * i]
-            } else {
-                0.0
-            };
-            let zd = if dn <= r {
-                sol.z_in[first + 2 * i + 1]
-            } else {
-                0.0
-            };
-            if zu >= zd {
-                (zu - zd, up.max(0.0))
-            } else {
-                (zu - zd, dn.max(0.0))
-            }
-        })
-        .collect()
-}
-
-/// `(stationarity, complementarity)` of the scaled KKT system with the QP's
-/// multipliers: `‖∇f + Jᵀλ + ν‖∞ / max(1, ‖∇f‖∞, ‖Jᵀλ‖∞)` and the largest product of
-/// a multiplier with its row's (or bound's) slack.
-///
-/// Why the bounds' multipliers come from the QP: the interior-point solve leaves a
-/// bound the point nearly touches with a small multiplier and a small slack. The
-/// balance fixture's knee came to within 2e-6 rad of its limit, where the bound row
-/// carried 1.8e-6 (a product of 3.6e-12); counting a bound only when the point was
-/// on it to 1e-9 read that as a stationarity of 1.8e-6, and the iterates crept towards
-/// the limit by 2e-10 per iteration for 200 iterations. Complementarity is the test
-/// that tells such a point from one the bound does not explain.
-fn kkt_residuals<N: Nlp>(
-    nlp: &N,
-    cur: &Point,
-    lam: &[f64],
-    bounds: &[(f64, f64)],
-    map: &RowMap,
-    scale: &[f64],
-    eq: &[bool],
-) -> (f64, f64) {
-    let n = nlp.n();
-    let mut r = cur.ev.grad.clone();
-    let mut jl = vec![0.0; n];
-    for &(row, c, v) in &cur.ev.jac {
-        jl[c] += lam[row] * v * scale[row];
-    }
-    for i in 0..n {
-        r[i] += jl[i] + bounds[i].0;
-    }
-    if trace() {
-        let (wi, wv) =
-            r.iter().enumerate().fold(
-                (0, 0.0f64),
-                |a, (i, v)| {
-                    if v.abs() > a.1 {
-                        (i, v.abs())
-                    } else {
-                        a
-                    }
-                },
-            );
-        eprintln!(
-            "  stat: worst {} residual {wv:.2e} (grad {:.2e}, Jᵀλ {:.2e}, bound ν {:.2e} at {:.2e})",
-            nlp.variable_label(wi),
-            cur.ev.grad[wi],
-            jl[wi],
-            bounds[wi].0,
-            bounds[wi].1
-        );
-    }
-    // Relative to the larger of the two terms that must cancel: their sum can be no
-    // more accurate than the QP's multipliers times the Jacobian (with degree-7 splines
-    // entries reach 1e3-1e4, and a converged balance plan read 1e-5 against ∇f alone).
-    let gmax = cur.ev.grad.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    let jmax = jl.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let stationarity = r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / gmax.max(jmax);
-    let rows = map
-        .rows
-        .iter()
-        .filter(|&&row| !eq[row])
-        .map(|&row| (lam[row] * cur.gs[row].min(0.0)).abs());
-    let complementarity = bounds
-        .iter()
-        .map(|&(nu, dist)| (nu * dist).abs())
-        .chain(rows)
-        .fold(0.0f64, f64::max);
-    (stationarity, complementarity)
 }
 
 fn update_bfgs<N: Nlp>(
