@@ -29,7 +29,7 @@ fn main() {
     for name in ["cartwheel", "walk", "climb"] {
         let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
         let pb = Problem::new(sc).expect("problem");
-        let p = pb.map.zero_guess(&pb.sc);
+        let p = pb.variables(&pb.map.zero_guess(&pb.sc));
         let ev = pb.evaluate(&p, true);
         let full = median(|| {
             std::hint::black_box(pb.evaluate(&p, true));

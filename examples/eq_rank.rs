@@ -19,7 +19,7 @@ fn main() {
         let (pf, sc) = PlanFile::load(std::path::Path::new(&path)).expect("plan");
         (pf.parameters, Problem::new(sc).expect("problem"))
     };
-    let ev = pb.evaluate(&x, true);
+    let ev = pb.evaluate(&pb.variables(&x), true);
     let eq: Vec<usize> = (0..pb.rows.len())
         .filter(|&i| pb.rows[i].equality)
         .collect();

@@ -8,7 +8,7 @@ fn main() {
     let path = std::env::args().nth(1).expect("usage: fd_check PLAN.json");
     let (pf, sc) = PlanFile::load(std::path::Path::new(&path)).expect("plan");
     let pb = Problem::new(sc).expect("problem");
-    let x = pf.parameters.clone();
+    let x = pb.variables(&pf.parameters);
     let ev = pb.evaluate(&x, true);
     let mut rows: Vec<(f64, usize)> = ev
         .values

@@ -36,7 +36,9 @@ fn main() {
         let mut s = sc.clone();
         s.friction = mu;
         let pb = Problem::new(s).expect("problem");
-        let x0 = x.take().unwrap_or_else(|| pb.initial_guess(Init::Posture));
+        let x0 = x
+            .take()
+            .unwrap_or_else(|| pb.variables(&pb.initial_guess(Init::Posture)));
         println!("== μ = {mu}");
         x = Some(lm(&pb, x0, iters, only_eq, &exclude));
         last = Some(pb);
@@ -72,8 +74,8 @@ fn violations(
 }
 
 fn lm(pb: &Problem, mut x: Vec<f64>, iters: usize, only_eq: bool, exclude: &[String]) -> Vec<f64> {
-    let n = pb.n_params();
-    let (lo, hi) = (&pb.map.lower, &pb.map.upper);
+    let n = pb.n_vars();
+    let (lo, hi) = (pb.lower(), pb.upper());
     let mut lambda = 1e-3;
     let (mut r, mut active, mut jac) = violations(pb, &x, true, only_eq, exclude);
     for it in 0..iters {

@@ -16,7 +16,7 @@ fn main() {
         std::process::exit(e.exit_code())
     });
     let pb = Problem::new(sc).unwrap();
-    let p = &pf.parameters;
+    let p = &pb.variables(&pf.parameters);
     let phase: usize = a[2].parse().unwrap();
     let interval: usize = a[3].parse().unwrap();
     let want = &a[4];

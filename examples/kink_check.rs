@@ -15,7 +15,7 @@ fn main() {
     let dirs: usize = args.next().map(|s| s.parse().expect("count")).unwrap_or(4);
     let (pf, sc) = PlanFile::load(std::path::Path::new(&path)).expect("plan");
     let pb = Problem::new(sc).expect("problem");
-    let x = pf.parameters.clone();
+    let x = pb.variables(&pf.parameters);
     let n = x.len();
     let ev = pb.evaluate(&x, true);
     let grad = ev.cost_gradient(n);

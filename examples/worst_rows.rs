@@ -19,7 +19,7 @@ fn main() {
         }
     };
     let pb = Problem::new(sc).expect("problem");
-    let ev = pb.evaluate(&pf.parameters, false);
+    let ev = pb.evaluate(&pb.variables(&pf.parameters), false);
     let mut v: Vec<(f64, usize)> = ev
         .values
         .iter()

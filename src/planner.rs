@@ -58,7 +58,9 @@ pub fn plan(
         ..Default::default()
     };
     let reference = problem.cost_reference();
-    let mut solve = solver::solve(&problem, &x0, &settings, progress);
+    let mut solve = solver::solve(&problem, &problem.variables(&x0), &settings, progress);
+    // The plan is P; the epigraph variables follow from it.
+    solve.x.truncate(problem.n_params());
     // Back to N² m² s from the solver's scaled cost.
     solve.cost *= reference;
     for it in &mut solve.history {

@@ -25,10 +25,22 @@ use families::{
 };
 use motion::{locals, At, Motion};
 use std::ops::Range;
-use transcription::{bernstein_matrix, equality_rows, inequality_rows, GAUSS_LEGENDRE};
+use transcription::{
+    bernstein_matrix, bernstein_rows, equality_rows, remainder_rows, GAUSS_LEGENDRE, REMAINDER_ROWS,
+};
 
-/// `|x|` in the remainder estimate is smoothed over this fraction of the row's scale.
-const REMAINDER_SMOOTHING: f64 = 1e-4;
+/// The least remainder estimate, as a fraction of its function's unit: the bound of
+/// every epigraph variable. With the remainder at most `√2 (|ĉ_{K+1}| + 2|ĉ_{K+2}|)` a
+/// walk torque maximum on a random motion was missed by 4e-5 N m; the smoothed norm
+/// that was the remainder until session 8 had this floor (`3ε` at zero) and missed none.
+/// It also keeps the four remainder rows of a function with no remainder (a closure
+/// band the computed base holds exactly) off their degenerate corner `r = 0`.
+const REMAINDER_FLOOR: f64 = 3e-4;
+
+/// The trust region lets a remainder's epigraph variable move this many of its
+/// function's units per unit of radius: it only follows its function's coefficients,
+/// which the region on P already limits.
+const REMAINDER_TRUST_SCALE: f64 = 1.0;
 
 /// Dual directions per pass.
 pub const DIRS: usize = 16;
@@ -61,6 +73,8 @@ pub enum BlockKind {
 #[derive(Debug, Clone)]
 pub struct Block {
     pub kind: BlockKind,
+    /// The entries of P the rows depend on (the epigraph variables, which enter the
+    /// rows linearly, are not among them; see `Problem::aux_terms`).
     pub locals: Vec<usize>,
     /// Rows (or cost residuals) of this block.
     pub rows: Range<usize>,
@@ -99,6 +113,15 @@ pub struct Problem {
     pub n_residuals: usize,
     pub clearance: Clearance,
     bern: Vec<f64>,
+    /// Bounds on the solver's variables: P's, then the epigraph variables' (`r ≥ REMAINDER_FLOOR` of the unit).
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// The first Bernstein row of each epigraph variable's function (Taylor
+    /// transcription; variable `n_params() + k` belongs to `aux_rows[k]`).
+    aux_rows: Vec<usize>,
+    /// `(row, variable, coefficient)`: how the epigraph variables enter the rows (+1 in
+    /// their function's Bernstein rows, −1 in its remainder rows).
+    aux_terms: Vec<(usize, usize, f64)>,
 }
 
 /// An end of an interval where the inequalities are also imposed exactly.
@@ -257,12 +280,20 @@ impl Problem {
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
         let fams = Families::new(&clearance);
+        let taylor = st.transcription == Transcription::Taylor;
+        let mut aux_rows: Vec<usize> = Vec::new();
+        let mut aux_terms: Vec<(usize, usize, f64)> = Vec::new();
         let row_labels = |equality: bool, interval: usize| -> Vec<String> {
             match (st.transcription, equality) {
                 (Transcription::Taylor, false) => {
                     let mut v: Vec<String> =
                         (0..=st.taylor_order).map(|r| format!("#{r}")).collect();
                     v.extend(exact_ends(interval).iter().map(|e| e.label().to_string()));
+                    v.extend(
+                        ["++", "+-", "-+", "--"]
+                            .iter()
+                            .map(|sg| format!("remainder {sg} under its bound")),
+                    );
                     v
                 }
                 (Transcription::Taylor, true) => {
@@ -283,6 +314,19 @@ impl Problem {
                         }
                         let suffixes = row_labels(*eq, i);
                         for l in labels {
+                            if taylor && !*eq {
+                                let var = map.len() + aux_rows.len();
+                                let first = rows.len();
+                                aux_rows.push(first);
+                                let bern = st.taylor_order + 1;
+                                let ends = exact_ends(i).len();
+                                for j in 0..bern {
+                                    aux_terms.push((first + j, var, 1.0));
+                                }
+                                for j in 0..REMAINDER_ROWS {
+                                    aux_terms.push((first + bern + ends + j, var, -1.0));
+                                }
+                            }
                             for r in &suffixes {
                                 rows.push(RowInfo {
                                     family: *fam,
@@ -404,8 +448,16 @@ impl Problem {
         if map.is_empty() {
             return Err(Error::Internal("the problem has no parameters".into()));
         }
+        let mut lower = map.lower.clone();
+        let mut upper = map.upper.clone();
+        lower.extend(aux_rows.iter().map(|&r| REMAINDER_FLOOR * rows[r].scale));
+        upper.resize(map.len() + aux_rows.len(), f64::INFINITY);
         Ok(Problem {
             bern: bernstein_matrix(st.taylor_order),
+            lower,
+            upper,
+            aux_rows,
+            aux_terms,
             sc,
             map,
             rows,
@@ -422,13 +474,61 @@ impl Problem {
     pub fn inequality_rows_per_function(&self, interval: usize) -> usize {
         let st = &self.sc.planner;
         match st.transcription {
-            Transcription::Taylor => st.taylor_order + 1 + exact_ends(interval).len(),
+            Transcription::Taylor => {
+                st.taylor_order + 1 + exact_ends(interval).len() + REMAINDER_ROWS
+            }
             Transcription::Grid => st.grid_points,
         }
     }
 
+    /// The entries of P (what a plan file stores).
     pub fn n_params(&self) -> usize {
         self.map.len()
+    }
+
+    /// The solver's variables: P, then one epigraph variable per inequality function
+    /// and interval (Taylor transcription), bounding its remainder estimate.
+    pub fn n_vars(&self) -> usize {
+        self.lower.len()
+    }
+
+    pub fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+
+    pub fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+
+    /// The solver's variables for the motion `p`: each epigraph variable at its
+    /// remainder estimate, the smallest value its rows and its floor allow.
+    pub fn variables(&self, p: &[f64]) -> Vec<f64> {
+        assert_eq!(p.len(), self.n_params());
+        let mut x = p.to_vec();
+        x.extend_from_slice(&self.lower[self.n_params()..]);
+        if self.aux_rows.is_empty() {
+            return x;
+        }
+        let ev = self.evaluate(&x, false);
+        // The remainder rows read √2 (±ĉ_{K+1} ± 2ĉ_{K+2}) − r.
+        for &(row, var, coef) in &self.aux_terms {
+            if coef < 0.0 {
+                x[var] = x[var].max(ev.values[row] + self.lower[var]);
+            }
+        }
+        x
+    }
+
+    /// The epigraph variable `i` (an index into the solver's variables) belongs to this
+    /// row's function (its first Bernstein row), if `i` is one.
+    pub fn aux_row(&self, i: usize) -> Option<usize> {
+        i.checked_sub(self.n_params()).map(|k| self.aux_rows[k])
+    }
+
+    /// The trust region's unit for epigraph variable `i`.
+    pub fn aux_trust_scale(&self, i: usize) -> Option<f64> {
+        self.aux_row(i)
+            .map(|r| REMAINDER_TRUST_SCALE * self.rows[r].scale)
     }
 
     /// The continuous families' function values at one instant, inequalities then
@@ -447,8 +547,9 @@ impl Problem {
 
     /// Evaluates every row and the cost at `p`, with exact sparse derivatives when
     /// `derivatives` is set. Blocks are shared between the two cores.
+    /// `p` holds the solver's variables (see [`Problem::variables`]).
     pub fn evaluate(&self, p: &[f64], derivatives: bool) -> Evaluation {
-        assert_eq!(p.len(), self.n_params());
+        assert_eq!(p.len(), self.n_vars());
         let all: Vec<(bool, usize)> = (0..self.blocks.len())
             .map(|b| (false, b))
             .chain((0..self.cost_blocks.len()).map(|b| (true, b)))
@@ -483,6 +584,12 @@ impl Problem {
             }
             ev.jacobian.extend(r.jacobian);
             ev.residual_jacobian.extend(r.residual_jacobian);
+        }
+        for &(row, var, coef) in &self.aux_terms {
+            ev.values[row] += coef * p[var];
+            if derivatives {
+                ev.jacobian.push((row, var, coef));
+            }
         }
         ev.cost = ev.residuals.iter().map(|r| r * r).sum();
         ev
@@ -606,18 +713,13 @@ impl Problem {
                         fams.functions(sc, at, &m.long, &mut m.ineq_long, &mut m.eq_long);
                         let per = self.inequality_rows_per_function(interval);
                         for (f, g) in m.ineq_long.iter().enumerate() {
-                            let scale = self.rows[block.rows.start + f * per].scale;
-                            inequality_rows(
-                                g,
-                                half,
-                                st.taylor_order,
-                                &self.bern,
-                                REMAINDER_SMOOTHING * scale,
-                                out,
-                            );
+                            let first = out.len();
+                            bernstein_rows(g, half, st.taylor_order, &self.bern, out);
                             for e in &m.ends[..ends.len()] {
                                 out.push(e[f]);
                             }
+                            remainder_rows(g, half, st.taylor_order, out);
+                            debug_assert_eq!(out.len() - first, per);
                         }
                         for h in &m.eq_long {
                             equality_rows(h, half, st.equality_order, out);

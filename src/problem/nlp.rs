@@ -32,16 +32,16 @@ impl Problem {
 
 impl Nlp for Problem {
     fn n(&self) -> usize {
-        self.n_params()
+        self.n_vars()
     }
     fn m(&self) -> usize {
         self.rows.len()
     }
     fn lower(&self) -> &[f64] {
-        &self.map.lower
+        Problem::lower(self)
     }
     fn upper(&self) -> &[f64] {
-        &self.map.upper
+        Problem::upper(self)
     }
     fn is_equality(&self, row: usize) -> bool {
         self.rows[row].equality
@@ -64,13 +64,19 @@ impl Nlp for Problem {
         self.rows[row].family.name().to_string()
     }
     fn variable_scale(&self, i: usize) -> f64 {
+        if let Some(s) = self.aux_trust_scale(i) {
+            return s;
+        }
         match self.map.kinds[i] {
             ParamKind::Duration { .. } => DURATION_TRUST_SCALE,
             _ => 1.0,
         }
     }
     fn variable_label(&self, i: usize) -> String {
-        self.map.describe(&self.sc, i)
+        match self.aux_row(i) {
+            Some(r) => format!("remainder bound of {}", self.row_label(r)),
+            None => self.map.describe(&self.sc, i),
+        }
     }
     fn row_label(&self, row: usize) -> String {
         let r = &self.rows[row];

@@ -3,16 +3,25 @@
 //! On an interval of half-width `w` in normalised time, a function's Taylor series at
 //! the centre, `g(σ) = Σ c_k σ^k`, is rescaled to `u = σ / w ∈ [−1, 1]`:
 //! `ĉ_k = c_k w^k`. Then
-//! - an inequality `g ≤ 0` becomes the `K + 1` rows `b_i + R ≤ 0`, where `b_i` are the
+//! - an inequality `g ≤ 0` becomes the `K + 1` rows `b_i + r ≤ 0`, where `b_i` are the
 //!   Bernstein coefficients of the order-K polynomial on `[−1, 1]` (which bound it from
-//!   above: the polynomial is their convex combination) and `R = √2 ‖(ĉ_{K+1}, 2ĉ_{K+2})‖
-//!   ≥ |ĉ_{K+1}| + 2|ĉ_{K+2}|`, the neglected tail at the interval's ends if the
-//!   coefficients after K + 1 decay at least geometrically with ratio 1/2 (smoothed by
-//!   ε near zero so the rows stay differentiable). `R` is an **estimate** of the truncation error, not a rigorous
-//!   bound, and the dense verifier measures what it misses. On smooth random motions the
-//!   next term alone missed torque maxima by up to 3e-4 N m and the next two by 0.012 N m
-//!   (torques there swing by 150 N m within one interval: the force distribution's
-//!   series converge slowly); this estimate missed none;
+//!   above: the polynomial is their convex combination) and `r` is an auxiliary variable
+//!   (one per function and interval) held above the remainder estimate
+//!   `R = √2 (|ĉ_{K+1}| + 2|ĉ_{K+2}|)` by the four smooth rows
+//!   `√2 (±ĉ_{K+1} ± 2ĉ_{K+2}) − r ≤ 0`. `|ĉ_{K+1}| + 2|ĉ_{K+2}|` is the neglected tail
+//!   at the interval's ends if the coefficients after K + 1 decay at least
+//!   geometrically with ratio 1/2; they do not always, hence the factor. `R` is an
+//!   **estimate** of the truncation error, not a rigorous bound, and the dense verifier
+//!   measures what it misses. On smooth random motions the next term alone missed
+//!   torque maxima by up to 3e-4 N m, the next two by 0.012 N m (torques there swing by
+//!   150 N m within one interval: the force distribution's series converge slowly),
+//!   and `|ĉ_{K+1}| + 2|ĉ_{K+2}|` by 6e-5 N m (walk, `taylor_models_bound_the_dense_samples`);
+//!   `R` missed that too (by 4e-5 N m): `r` also has a floor of 3e-4 of the function's
+//!   unit (`REMAINDER_FLOOR`), as the smoothed norm that was the rows' remainder until
+//!   session 8 had, and with it no maximum is missed. The epigraph variable is there because `R` has kinks: written into the rows
+//!   directly (as `√2 ‖(ĉ_{K+1}, 2ĉ_{K+2})‖` smoothed over ε, until session 8) its
+//!   curvature near zero is 1/ε, and on walk those rows were half of the rows that
+//!   set the trust region. With `r`, every row is smooth and the corner is the QP's;
 //!   Beside those rows, the function's exact value at the interval's end (and at the
 //!   phase's start, on its first interval) is a row too (`Problem::new`): the model is
 //!   weakest at the ends, and phase boundaries are where forces change fastest;
@@ -66,36 +75,30 @@ pub fn bernstein_matrix(order: usize) -> Vec<f64> {
     out
 }
 
-/// The rows of an inequality on one interval (`order + 1` of them) into `out`; `eps`
-/// (in the function's unit) smooths `|x|` as `√(x² + ε²)`, which only adds to `R`.
-pub fn inequality_rows<S: Scalar, const N: usize>(
-    g: &Taylor<S, N>,
-    half_width: f64,
-    order: usize,
-    bern: &[f64],
-    eps: f64,
-    out: &mut Vec<S>,
-) {
-    let n = order + 1;
+/// The inequality's coefficients on one interval, rescaled to `u ∈ [−1, 1]`.
+fn rescaled<S: Scalar, const N: usize>(g: &Taylor<S, N>, half_width: f64) -> [S; N] {
     let mut scaled = [S::zero(); N];
     let mut w = 1.0;
     for k in 0..N {
         scaled[k] = g.c[k] * w;
         w *= half_width;
     }
-    // |a| + 2|b| ≤ √2 ‖(a, 2b)‖ (Cauchy-Schwarz): one square root whose only kink is
-    // where both terms vanish at once, instead of a kink wherever either changes sign.
-    // Those kinks (|x| smoothed over ε) made the rows' derivatives change twentyfold
-    // within 1e-4 of a control point, and the solver's trust region collapse to 1e-7.
-    let mut sq = S::zero();
-    for (i, k) in (order + 1..(order + 3).min(N)).enumerate() {
-        let t = scaled[k] * (1.0 + i as f64);
-        sq += t * t;
-    }
-    // 3ε at zero, as the sum of the two smoothed terms had: the estimate's floor.
-    let remainder = (sq * 2.0 + 9.0 * eps * eps).sqrt();
+    scaled
+}
+
+/// The Bernstein rows of an inequality on one interval (`order + 1` of them) into `out`,
+/// without the remainder (the rows add its epigraph variable, see the module).
+pub fn bernstein_rows<S: Scalar, const N: usize>(
+    g: &Taylor<S, N>,
+    half_width: f64,
+    order: usize,
+    bern: &[f64],
+    out: &mut Vec<S>,
+) {
+    let n = order + 1;
+    let scaled = rescaled(g, half_width);
     for i in 0..n {
-        let mut b = remainder;
+        let mut b = S::zero();
         for k in 0..n {
             let c = bern[i * n + k];
             if c != 0.0 {
@@ -103,6 +106,34 @@ pub fn inequality_rows<S: Scalar, const N: usize>(
             }
         }
         out.push(b);
+    }
+}
+
+/// Rows per inequality function that hold its remainder's epigraph variable.
+pub const REMAINDER_ROWS: usize = 4;
+
+/// `√2 (±ĉ_{K+1} ± 2ĉ_{K+2})` (the four sign pairs) into `out`: the largest is the
+/// remainder estimate `√2 (|ĉ_{K+1}| + 2|ĉ_{K+2}|)`, so `row − r ≤ 0` for all four holds
+/// `r` above it.
+pub fn remainder_rows<S: Scalar, const N: usize>(
+    g: &Taylor<S, N>,
+    half_width: f64,
+    order: usize,
+    out: &mut Vec<S>,
+) {
+    let scaled = rescaled(g, half_width);
+    let a = if order + 1 < N {
+        scaled[order + 1] * std::f64::consts::SQRT_2
+    } else {
+        S::zero()
+    };
+    let b = if order + 2 < N {
+        scaled[order + 2] * (2.0 * std::f64::consts::SQRT_2)
+    } else {
+        S::zero()
+    };
+    for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        out.push(a * sa + b * sb);
     }
 }
 
@@ -147,7 +178,7 @@ mod tests {
         };
         let g = Taylor::<f64, 8>::from_coeffs([c[0], c[1], c[2], c[3], c[4], c[5], c[6], 0.0]);
         let mut rows = Vec::new();
-        inequality_rows(&g, 1.0, order, &bern, 0.0, &mut rows);
+        bernstein_rows(&g, 1.0, order, &bern, &mut rows);
         let max = (0..=2000)
             .map(|i| p(-1.0 + i as f64 / 1000.0))
             .fold(f64::MIN, f64::max);
@@ -155,6 +186,27 @@ mod tests {
         assert!(bmax >= max - 1e-12, "{bmax} < {max}");
         assert!((rows[0] - p(-1.0)).abs() < 1e-12);
         assert!((rows[order] - p(1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_largest_remainder_row_is_the_remainder_estimate() {
+        let order = 3;
+        let half = 0.5;
+        let mut c = [0.0; 8];
+        c[4] = -0.8; // ĉ₄ = −0.8 · 0.5⁴
+        c[5] = 0.6; // ĉ₅ = 0.6 · 0.5⁵
+        let g = Taylor::<f64, 8>::from_coeffs(c);
+        let mut rows = Vec::new();
+        remainder_rows(&g, half, order, &mut rows);
+        assert_eq!(rows.len(), REMAINDER_ROWS);
+        let expect = std::f64::consts::SQRT_2 * (0.8 * half.powi(4) + 2.0 * 0.6 * half.powi(5));
+        let max = rows.iter().cloned().fold(f64::MIN, f64::max);
+        assert!((max - expect).abs() < 1e-15, "{max} against {expect}");
+        // At least the smooth norm the rows had until session 8, √2 ‖(ĉ₄, 2ĉ₅)‖.
+        let norm = (2.0 * ((0.8 * half.powi(4)).powi(2) + (1.2 * half.powi(5)).powi(2))).sqrt();
+        assert!(max >= norm, "{max} below {norm}");
+        // Each sign pair is smooth: the rows are linear in the coefficients.
+        assert!((rows[0] + rows[3]).abs() < 1e-15 && (rows[1] + rows[2]).abs() < 1e-15);
     }
 
     #[test]

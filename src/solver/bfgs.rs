@@ -2,6 +2,10 @@
 //! each learning the curvature of its block's share of the Lagrangian (Griewank & Toint's
 //! partitioned updates; Powell's damping keeps every block positive definite).
 
+/// A step teaches curvature only when `sᵀy` exceeds this fraction of `|s||y|`: below it
+/// the curvature along s is round-off against the gradient change.
+const MIN_CURVATURE: f64 = 1e-8;
+
 #[derive(Debug, Clone)]
 pub struct BlockBfgs {
     pub vars: Vec<usize>,
@@ -37,10 +41,17 @@ impl BlockBfgs {
         }
         let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
         if !self.initialised {
-            // Scale the initial matrix to the curvature seen along the first step.
+            // Scale the initial matrix to the curvature seen along the first step, sᵀy/sᵀs
+            // (a Rayleigh quotient of the true curvature). The usual yᵀy/sᵀy is at least
+            // that and estimates the largest eigenvalue instead: on walk with epigraph
+            // variables its stiff blocks made every step predict ~2/3 of what it achieved
+            // (ρ ≈ 1.5 at a region of 8) and the cost fell 1 % per iteration.
             let yy: f64 = y.iter().map(|v| v * v).sum();
-            if sy > 1e-12 * ss.sqrt() * yy.sqrt() && yy > 0.0 {
-                let gamma = yy / sy;
+            // The same curvature test as the update's: at 1e-12 the balance fixture's
+            // first step with epigraph variables (session 8) had sᵀy = 5.7e-15 against
+            // |s||y| = 2.4e-3, and γ = 4.5e10 froze a knee control point for good.
+            if sy > MIN_CURVATURE * ss.sqrt() * yy.sqrt() && yy > 0.0 {
+                let gamma = sy / ss;
                 for i in 0..n {
                     for j in 0..n {
                         self.b[i * n + j] = if i == j { gamma } else { 0.0 };
@@ -67,7 +78,7 @@ impl BlockBfgs {
             .collect();
         let sr: f64 = s.iter().zip(&r).map(|(a, b)| a * b).sum();
         let rr: f64 = r.iter().map(|v| v * v).sum();
-        if sr <= 1e-8 * (ss * rr).sqrt() {
+        if sr <= MIN_CURVATURE * (ss * rr).sqrt() {
             return;
         }
         let old = self.b.clone();
@@ -126,6 +137,21 @@ mod tests {
         assert!(!positive_definite(&[1.0, 2.0, 2.0, 1.0], 2));
         assert!(!positive_definite(&[1.0, 0.0, 0.0, -1e-3], 2));
         assert!(!positive_definite(&[f64::NAN, 0.0, 0.0, 1.0], 2));
+    }
+
+    #[test]
+    fn a_first_step_without_curvature_does_not_scale_the_block() {
+        // y nearly orthogonal to s (sᵀy = 1e-10 |s||y|): round-off, not curvature. The
+        // block stays as it started.
+        let mut b = BlockBfgs::new(vec![0, 1], 1e-3);
+        b.update(&[1.0, 0.0], &[1e-10, 1.0]);
+        // Powell's damping still updates it, with r = 0.8 y + 0.2 B₀s and sᵀr = 0.2 sᵀB₀s
+        // = 2e-4: nothing above |r|² / sᵀr ≈ 3.2e3 (the scaling took it to 1e10).
+        let bound = 0.8f64.powi(2) / (0.2 * 1e-3) + 1.0;
+        assert!(b.b.iter().all(|v| v.abs() <= bound), "{:?}", b.b);
+        // A step with curvature then scales it.
+        b.update(&[1.0, 0.0], &[2.0, 0.0]);
+        assert!((b.b[0] - 2.0).abs() < 1e-12, "{:?}", b.b);
     }
 
     #[test]

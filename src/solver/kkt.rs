@@ -18,6 +18,9 @@ use clarabel::solver::SolverStatus;
 /// here: their bound `tol / slack` would be below 1e-4 anyway.
 const NEAR: f64 = 1e-4;
 
+/// The weight of the residual in the least-squares QP's objective.
+const LSQ_WEIGHT: f64 = 1e6;
+
 /// The point's data in the scaled NLP.
 pub struct KktPoint<'a> {
     pub x: &'a [f64],
@@ -70,8 +73,12 @@ pub fn least_squares_stationarity(p: &KktPoint, complementarity_tol: f64) -> Opt
         q: vec![0.0; nv],
         ..Default::default()
     };
+    // ½ W ‖r‖²: at W = 1 a residual of 1e-5 was an objective of 5e-11, inside Clarabel's
+    // absolute gap tolerance (1e-10), so the solve stopped at 1.8e-5 on a converged
+    // balance plan whose QP multipliers read 7.5e-7. The weight puts the residuals the
+    // test must tell apart (1e-6) well above the tolerance.
     for i in 0..n {
-        qp.p.push((i, i, 1.0));
+        qp.p.push((i, i, LSQ_WEIGHT));
     }
     // r − Jᵀλ − Σ sign ν = ∇f
     for i in 0..n {
@@ -125,6 +132,15 @@ pub fn least_squares_stationarity(p: &KktPoint, complementarity_tol: f64) -> Opt
         if let Col::Bound { var, sign, .. } = *col {
             r[var] += sign * sol.x[n + k];
         }
+    }
+    if trace() {
+        let wi = (0..n)
+            .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()))
+            .unwrap_or(0);
+        eprintln!(
+            "  least-squares worst: x[{wi}] = {:.3e} residual {:.2e} (grad {:.2e}, Jᵀλ {:.2e}; bounds {:.3e}..{:.3e})",
+            p.x[wi], r[wi], p.grad[wi], jl[wi], p.lower[wi], p.upper[wi]
+        );
     }
     Some(relative_residual(&r, p.grad, &jl))
 }
@@ -274,6 +290,42 @@ mod tests {
         // 1e-5 off it the multiplier may be at most 1e-3: the gradient stays.
         let far = at_gap(1e-5).unwrap();
         assert!((far - 1.0).abs() < 1e-3, "{far}");
+    }
+
+    #[test]
+    fn residuals_far_below_the_qp_tolerance_are_resolved() {
+        // 40 variables, each gradient component 1e-3 explained by its own active row
+        // up to a residual of 3e-6 on one of them (the row's sign forbids the rest):
+        // the test must read 3e-6, not the 1e-5 a gap tolerance of 1e-10 allows.
+        let n = 40;
+        let x = vec![0.0; n];
+        let mut grad: Vec<f64> = (0..n)
+            .map(|i| -1e-3 * (1.0 + i as f64 / n as f64))
+            .collect();
+        grad[7] = 3e-6;
+        let jac: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
+        let g = vec![0.0; n];
+        let equality = vec![false; n];
+        let (lower, upper) = (vec![-10.0; n], vec![10.0; n]);
+        let p = KktPoint {
+            x: &x,
+            grad: &grad,
+            jac: &jac,
+            g: &g,
+            equality: &equality,
+            lower: &lower,
+            upper: &upper,
+        };
+        let s = least_squares_stationarity(&p, 1e-8).unwrap();
+        assert!((s - 3e-6).abs() < 1e-8, "{s}");
+        let mut stationary = grad.clone();
+        stationary[7] = -1e-3;
+        let p = KktPoint {
+            grad: &stationary,
+            ..p
+        };
+        let s = least_squares_stationarity(&p, 1e-8).unwrap();
+        assert!(s < 1e-8, "{s}");
     }
 
     #[test]

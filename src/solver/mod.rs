@@ -841,10 +841,13 @@ fn build_qp<N: Nlp>(
     let n = nlp.n();
     // Row-wise Jacobian (scaled) and the rows a step of length `reach` could make active
     // (plus the `forced` ones, which an earlier solve's step violated).
+    // The region is |dᵢ| ≤ radius · scaleᵢ, so a row's reach weighs each column by its
+    // variable's scale (a duration's is 0.1 s, an epigraph variable's its function's unit).
     let m = eq.len();
+    let var_scale: Vec<f64> = (0..n).map(|i| nlp.variable_scale(i)).collect();
     let mut row_l1 = vec![0.0; m];
-    for &(r, _, v) in &cur.ev.jac {
-        row_l1[r] += (v * scale[r]).abs();
+    for &(r, c, v) in &cur.ev.jac {
+        row_l1[r] += (v * scale[r]).abs() * var_scale[c];
     }
     let keep: Vec<bool> = (0..m)
         .map(|r| eq[r] || forced[r] || cur.gs[r] + row_l1[r] * reach > -1e-9)

@@ -44,7 +44,7 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
     // The plan rebuilds from its own texts and re-evaluates to the same cost.
     let (pf, sc) = PlanFile::load(&out).unwrap();
     let pb = Problem::new(sc).unwrap();
-    let ev = pb.evaluate(&pf.parameters, false);
+    let ev = pb.evaluate(&pb.variables(&pf.parameters), false);
     assert!(
         (ev.cost - cost).abs() <= 1e-9 * cost,
         "{} vs {cost}",

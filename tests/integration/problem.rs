@@ -388,7 +388,9 @@ fn taylor_models_bound_the_dense_samples() {
     for name in ["walk", "climb"] {
         let pb = Problem::new(scenario(name, PlannerFile::default())).unwrap();
         let p = random_p(&pb, 3);
-        let ev = pb.evaluate(&p, false);
+        // Each epigraph variable at its remainder estimate: the Bernstein rows are then
+        // the Taylor model's bound on the function.
+        let ev = pb.evaluate(&pb.variables(&p), false);
         let order = pb.sc.planner.taylor_order;
         let mut gaps: Vec<(f64, multicontact::problem::families::Family)> = Vec::new();
         for b in &pb.blocks {
@@ -412,7 +414,12 @@ fn taylor_models_bound_the_dense_samples() {
                 let rows = &ineq_rows[f * per..f * per + order + 1];
                 let bound = rows.iter().map(|&r| ev.values[r]).fold(f64::MIN, f64::max);
                 let info = &pb.rows[rows[0]];
-                assert!(bound >= dense[f], "{name} phase {phase} interval {interval} {:?} {}: bound {bound} below dense max {}", info.family, info.label, dense[f]);
+                // Rows and samples come from different evaluations (the series at the
+                // centre against each instant's), so a function with no remainder (a
+                // closure band the computed base holds exactly) meets its bound only to
+                // round-off.
+                let roundoff = 1e-12 * (1.0 + dense[f].abs());
+                assert!(bound >= dense[f] - roundoff, "{name} phase {phase} interval {interval} {:?} {}: bound {bound} below dense max {}", info.family, info.label, dense[f]);
                 if info.family != Family::Clearance
                     || dense[f] > -1.0 + 1e-12
                     || bound > -1.0 + 1e-12
@@ -443,7 +450,10 @@ fn grid_and_taylor_give_the_same_cost() {
     ))
     .unwrap();
     let p = random_p(&t, 8);
-    let (et, eg) = (t.evaluate(&p, false), g.evaluate(&p, false));
+    let (et, eg) = (
+        t.evaluate(&t.variables(&p), false),
+        g.evaluate(&g.variables(&p), false),
+    );
     assert!(et.cost > 0.0);
     assert_eq!(et.cost, eg.cost);
     // The quadrature against the verifier's dense trapezoid.
@@ -497,7 +507,17 @@ fn jacobians_match_central_differences() {
     ];
     for (name, planner) in configs {
         let pb = Problem::new(scenario(name, planner)).unwrap();
-        let p = random_p(&pb, 23);
+        // P and the epigraph variables (at their remainder estimates), every column of
+        // which the rows are smooth in.
+        let p = pb.variables(&random_p(&pb, 23));
+        let n_vars = pb.n_vars();
+        let describe = |c: usize| {
+            if c < pb.n_params() {
+                pb.map.describe(&pb.sc, c)
+            } else {
+                format!("epigraph variable {}", c - pb.n_params())
+            }
+        };
         let ev = pb.evaluate(&p, true);
         let n_rows = pb.rows.len();
         let mut rng = Rng::new(99);
@@ -506,17 +526,16 @@ fn jacobians_match_central_differences() {
             && pb.sc.planner.transcription == Transcription::Taylor
             && pb.sc.planner.forces == multicontact::model::scenario::ForceMode::Computed
         {
-            (0..pb.n_params()).collect()
+            (0..n_vars).collect()
         } else {
             (0..40)
-                .map(|_| ((rng.next() + 1.0) * 0.5 * pb.n_params() as f64) as usize % pb.n_params())
+                .map(|_| ((rng.next() + 1.0) * 0.5 * n_vars as f64) as usize % n_vars)
                 .collect()
         };
         let mut worst: f64 = 0.0;
         for &c in &cols {
-            // Rows reach 1e3-1e4 in their units and the smoothed |x| of the remainder
-            // estimate curves sharply: a small step with fourth-order differences keeps
-            // both truncation and round-off below 1e-8.
+            // Rows reach 1e3-1e4 in their units: a small step with fourth-order
+            // differences keeps both truncation and round-off below 1e-8.
             let h = 5e-5 * p[c].abs().max(1.0);
             // Fourth-order central differences, (8 (f₁ − f₋₁) − (f₂ − f₋₂)) / 12h, at h and
             // h/2: their difference measures the differences' own error.
@@ -542,8 +561,7 @@ fn jacobians_match_central_differences() {
                     rcol[r] += v;
                 }
             }
-            // Where the step is too coarse for a row (the remainder's smoothed |x| turns
-            // within 1e-4 of a control point on violent random motions), refine it
+            // Where the step is too coarse for a row (violent random motions), refine it
             // tenfold until the differences at h and h/2 agree, down to h·1e-3.
             let row_fd = |r: usize, h: f64| -> (f64, f64) {
                 let at = |k: f64| {
@@ -580,7 +598,7 @@ fn jacobians_match_central_differences() {
                     "{name}: d row {r} ({:?} {}) / d {}: {} vs fd {fd}",
                     pb.rows[r].family,
                     pb.rows[r].label,
-                    pb.map.describe(&pb.sc, c),
+                    describe(c),
                     col[r]
                 );
             }
@@ -596,7 +614,7 @@ fn jacobians_match_central_differences() {
                 assert!(
                     (rcol[r] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
                     "{name}: cost residual {r} / {}",
-                    pb.map.describe(&pb.sc, c)
+                    describe(c)
                 );
             }
         }
@@ -675,7 +693,7 @@ fn rejected_alternatives_reduce_to_the_method() {
 fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let p = random_p(&pb, 12);
-    let ev = pb.evaluate(&p, false);
+    let ev = pb.evaluate(&pb.variables(&p), false);
     let neq = pb.sc.planner.equality_order;
     let mut checked = 0;
     for b in &pb.blocks {
@@ -781,7 +799,7 @@ fn inequalities_hold_exactly_at_interval_ends() {
     // values as rows, beside the Bernstein rows of the Taylor model.
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let p = random_p(&pb, 11);
-    let ev = pb.evaluate(&p, false);
+    let ev = pb.evaluate(&pb.variables(&p), false);
     let order = pb.sc.planner.taylor_order;
     let mut checked = 0;
     for b in &pb.blocks {
@@ -790,13 +808,14 @@ fn inequalities_hold_exactly_at_interval_ends() {
         };
         let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
         let per = pb.inequality_rows_per_function(interval);
-        assert_eq!(per, order + 1 + if interval == 0 { 2 } else { 1 });
+        let ends = if interval == 0 { 2 } else { 1 };
+        assert_eq!(per, order + 1 + ends + 4);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let (start, _) = at_instant(&pb, &p, phase, interval, s0);
         let (end, _) = at_instant(&pb, &p, phase, interval, s1);
         for f in 0..ineq.len() / per {
             let rows = &ineq[f * per..(f + 1) * per];
-            let last = *rows.last().unwrap();
+            let last = rows[order + ends];
             assert!(
                 pb.rows[last].label.ends_with("at end"),
                 "{}",
