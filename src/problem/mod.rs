@@ -113,7 +113,8 @@ pub struct Problem {
     pub n_residuals: usize,
     pub clearance: Clearance,
     bern: Vec<f64>,
-    /// Bounds on the solver's variables: P's, then the epigraph variables' (`r ≥ REMAINDER_FLOOR` of the unit).
+    /// Bounds on the solver's variables: P's, then the epigraph variables' (at least
+    /// `REMAINDER_FLOOR` of their function's unit).
     lower: Vec<f64>,
     upper: Vec<f64>,
     /// The first Bernstein row of each epigraph variable's function (Taylor
@@ -545,9 +546,9 @@ impl Problem {
         )
     }
 
-    /// Evaluates every row and the cost at `p`, with exact sparse derivatives when
-    /// `derivatives` is set. Blocks are shared between the two cores.
-    /// `p` holds the solver's variables (see [`Problem::variables`]).
+    /// Evaluates every row and the cost at the solver's variables `p` (P and the
+    /// epigraph variables, see [`Problem::variables`]), with exact sparse derivatives
+    /// when `derivatives` is set. Blocks are shared between the two cores.
     pub fn evaluate(&self, p: &[f64], derivatives: bool) -> Evaluation {
         assert_eq!(p.len(), self.n_vars());
         let all: Vec<(bool, usize)> = (0..self.blocks.len())
