@@ -50,7 +50,7 @@ impl BlockBfgs {
             // The same curvature test as the update's: at 1e-12 the balance fixture's
             // first step with epigraph variables (session 8) had sᵀy = 5.7e-15 against
             // |s||y| = 2.4e-3, and γ = 4.5e10 froze a knee control point for good.
-            if sy > MIN_CURVATURE * ss.sqrt() * yy.sqrt() && yy > 0.0 {
+            if sy > MIN_CURVATURE * ss.sqrt() * yy.sqrt() {
                 let gamma = sy / ss;
                 for i in 0..n {
                     for j in 0..n {
@@ -141,8 +141,8 @@ mod tests {
 
     #[test]
     fn a_first_step_without_curvature_does_not_scale_the_block() {
-        // y nearly orthogonal to s (sᵀy = 1e-10 |s||y|): round-off, not curvature. The
-        // block stays as it started.
+        // y nearly orthogonal to s (sᵀy = 1e-10 |s||y|): round-off, not curvature, so it
+        // must not set the block's scale.
         let mut b = BlockBfgs::new(vec![0, 1], 1e-3);
         b.update(&[1.0, 0.0], &[1e-10, 1.0]);
         // Powell's damping still updates it, with r = 0.8 y + 0.2 B₀s and sᵀr = 0.2 sᵀB₀s

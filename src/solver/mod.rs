@@ -955,7 +955,7 @@ fn build_qp<N: Nlp>(
     }
     // Bounds and trust region on d.
     for i in 0..n {
-        let r = radius * nlp.variable_scale(i);
+        let r = radius * var_scale[i];
         let up = (hi[i] - cur.x[i]).min(r);
         let dn = (cur.x[i] - lo[i]).min(r);
         qp.ineq.push((nrow, i, 1.0));
