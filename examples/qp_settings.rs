@@ -1,6 +1,6 @@
 //! `cargo run --release --example qp_settings -- QP.json`: solves a QP dumped by the
-//! planner (`MULTICONTACT_QP_DUMP=DIR` writes DIR/qp_K.json whenever the tight solve fails,
-//! DIR/qp_K_both.json when the retry failed too) with variants of Clarabel's settings,
+//! planner (`MULTICONTACT_QP_DUMP=DIR` writes DIR/qp_K_retried.json whenever the tight solve fails,
+//! DIR/qp_K_both.json when the retry failed too; `MULTICONTACT_QP_DUMP_ALL=DIR` every solved one as DIR/qp_K_solved.json) with variants of Clarabel's settings,
 //! printing status, iterations, time and objective of each.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
@@ -63,6 +63,24 @@ fn main() {
             },
         ),
         (
+            "that at tolerances of 1e-6",
+            DefaultSettings {
+                tol_gap_abs: 1e-6,
+                tol_gap_rel: 1e-6,
+                tol_feas: 1e-6,
+                ..tight()
+            },
+        ),
+        (
+            "that at tolerances of 1e-7",
+            DefaultSettings {
+                tol_gap_abs: 1e-7,
+                tol_gap_rel: 1e-7,
+                tol_feas: 1e-7,
+                ..tight()
+            },
+        ),
+        (
             "that at tolerances of 1e-8",
             DefaultSettings {
                 tol_gap_abs: 1e-8,
@@ -120,7 +138,18 @@ fn main() {
             },
         ),
     ];
-    for (name, st) in variants {
+    // `-- QP.json verbose`: only the first solve, with Clarabel's iteration log.
+    let verbose = std::env::args().nth(2).is_some_and(|a| a == "verbose");
+    let take = if verbose { 1 } else { variants.len() };
+    // `-- QP.json all 0,3,4`: only those variants.
+    let only: Option<Vec<usize>> = std::env::args()
+        .nth(3)
+        .map(|l| l.split(',').filter_map(|k| k.parse().ok()).collect());
+    for (k, (name, mut st)) in variants.into_iter().take(take).enumerate() {
+        if only.as_ref().is_some_and(|o| !o.contains(&k)) {
+            continue;
+        }
+        st.verbose = verbose;
         let t = Instant::now();
         let mut s = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, st).expect("solver");
         s.solve();

@@ -245,6 +245,7 @@ pub fn solve<N: Nlp>(
     use clarabel::solver::SolverStatus as S;
     let mut stalled = 0;
     let mut last_step = st.initial_radius;
+    let mut qp_tol = LOOSE_QP_TOL;
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
@@ -263,7 +264,7 @@ pub fn solve<N: Nlp>(
             nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
         );
         let t_solve = Instant::now();
-        let mut sol = qp.solve();
+        let mut sol = qp.solve_to(qp_tol);
         for _ in 0..3 {
             if !matches!(sol.status, S::Solved | S::AlmostSolved) {
                 break;
@@ -278,7 +279,7 @@ pub fn solve<N: Nlp>(
             (qp, map) = build_qp(
                 nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
             );
-            sol = qp.solve();
+            sol = qp.solve_to(qp_tol);
         }
         if trace() {
             eprintln!(
@@ -365,9 +366,12 @@ pub fn solve<N: Nlp>(
                 }
             }
         }
+        let model_size = pred.abs() + mu * map.slack_sum(&sol.x);
+        let next_qp_tol = qp_tolerance(stationarity.max(viol), pred, model_size);
         if trace() {
-            eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} compl {complementarity:.2e} f {} mu {mu:.1e} radius {radius:.1e}", cur.ev.f);
+            eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} compl {complementarity:.2e} f {} mu {mu:.1e} radius {radius:.1e} qp tol {qp_tol:.0e}", cur.ev.f);
         }
+        qp_tol = next_qp_tol;
         let converged = settled
             && stationarity <= st.stationarity_tol
             && complementarity <= st.complementarity_tol;
@@ -451,7 +455,7 @@ pub fn solve<N: Nlp>(
                         SOC_REACH.min(reach),
                         soc_forced,
                     );
-                    (qp2.solve(), map2)
+                    (qp2.solve_to(qp_tol), map2)
                 };
                 let (mut sol2, mut map2) = solve_soc(&soc_forced);
                 for _ in 0..3 {
@@ -628,6 +632,26 @@ pub fn solve<N: Nlp>(
         cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
     }
     finish(nlp, cur, status, iterations, start, history)
+}
+
+/// The step QPs' tolerance far from a solution (see [`qp_tolerance`]).
+const LOOSE_QP_TOL: f64 = 1e-6;
+
+/// How accurately the next step's QP is solved: far from a KKT point a step is only
+/// judged by the filter on the functions themselves, so its QP need not be solved to
+/// the 1e-10 the convergence test needs. The tolerance is a thousandth of the larger of
+/// the stationarity and the violation just measured, and small enough that the
+/// objective's error (Clarabel's gap, relative to the model's size `model_size`) stays
+/// below a hundredth of the predicted decrease `pred`; it lies between the tight
+/// tolerance and [`LOOSE_QP_TOL`].
+fn qp_tolerance(kkt: f64, pred: f64, model_size: f64) -> f64 {
+    let by_kkt = 1e-3 * kkt;
+    let by_pred = 1e-2 * pred.abs() / (1.0 + model_size);
+    let tol = by_kkt.min(by_pred);
+    if tol.is_nan() {
+        return qp::TIGHT_TOL;
+    }
+    tol.clamp(qp::TIGHT_TOL, LOOSE_QP_TOL)
 }
 
 /// `max |dᵢ| / scaleᵢ`: a step's length in units of the trust region.

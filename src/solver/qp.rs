@@ -28,8 +28,18 @@ pub struct QpSolution {
     pub first_status: Option<SolverStatus>,
 }
 
+/// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
+pub const TIGHT_TOL: f64 = 1e-10;
+
 impl Qp {
+    /// Solved to [`TIGHT_TOL`].
     pub fn solve(&self) -> QpSolution {
+        self.solve_to(TIGHT_TOL)
+    }
+
+    /// Solved to Clarabel's gap and feasibility tolerances `tol` (see [`settings_at`]),
+    /// and again with [`robust_settings`] when that fails.
+    pub fn solve_to(&self, tol: f64) -> QpSolution {
         let n = self.n;
         let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
         for &(i, j, v) in &self.p {
@@ -62,25 +72,18 @@ impl Qp {
         if m_in > 0 {
             cones.push(SupportedConeT::NonnegativeConeT(m_in));
         }
-        let first = solve_with(&p, &self.q, &a, &b, &cones, tight_settings(), m_eq, n);
+        let first = solve_with(&p, &self.q, &a, &b, &cones, settings_at(tol), m_eq, n);
         if ok(first.status) {
+            self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
             return first;
         }
         let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust_settings(), m_eq, n);
-        if let Some(dir) = std::env::var_os("MULTICONTACT_QP_DUMP") {
-            // For studying the failures offline (`examples/qp_settings.rs`); `_both` when
-            // the retry failed too.
-            static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-            let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let name = if ok(second.status) {
-                format!("qp_{k}.json")
-            } else {
-                format!("qp_{k}_both.json")
-            };
-            if let Ok(f) = std::fs::File::create(std::path::Path::new(&dir).join(name)) {
-                let _ = serde_json::to_writer(std::io::BufWriter::new(f), self);
-            }
-        }
+        // For studying the failures offline (`examples/qp_settings.rs`); `_both` when the
+        // retry failed too.
+        self.dump(
+            "MULTICONTACT_QP_DUMP",
+            if ok(second.status) { "retried" } else { "both" },
+        );
         second.first_status = Some(first.status);
         second.iterations += first.iterations;
         second
@@ -94,13 +97,22 @@ impl Qp {
 /// The retry's 1e-7 here instead made the multipliers too inaccurate for the
 /// stationarity test (the balance fixture stalled at 1.3e-3).
 pub fn tight_settings() -> DefaultSettings<f64> {
+    settings_at(TIGHT_TOL)
+}
+
+/// The first solve's settings at gap and feasibility tolerance `tol` (its KKT-ratio
+/// tolerance 100 × `tol`, at most Clarabel's default 1e-6). On walk's first QP the
+/// tolerance is most of the cost: 56 interior-point iterations at 1e-10, 36 at 1e-6,
+/// and 92 against 40 on its second, whose last 50 only took the gap from 1e-6 to 1e-10
+/// (`examples/qp_settings.rs`).
+pub fn settings_at(tol: f64) -> DefaultSettings<f64> {
     DefaultSettings::<f64> {
         verbose: false,
         max_iter: 200,
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        tol_ktratio: 1e-8,
+        tol_gap_abs: tol,
+        tol_gap_rel: tol,
+        tol_feas: tol,
+        tol_ktratio: (100.0 * tol).min(1e-6),
         ..Default::default()
     }
 }
@@ -115,6 +127,22 @@ pub fn robust_settings() -> DefaultSettings<f64> {
         static_regularization_constant: 1e-7,
         iterative_refinement_max_iter: 20,
         ..Default::default()
+    }
+}
+
+impl Qp {
+    /// Writes this QP as `DIR/qp_K_{what}.json` when the environment variable `var`
+    /// names a directory DIR (K counts the dumps of this process).
+    fn dump(&self, var: &str, what: &str) {
+        let Some(dir) = std::env::var_os(var) else {
+            return;
+        };
+        static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = std::path::Path::new(&dir).join(format!("qp_{k}_{what}.json"));
+        if let Ok(f) = std::fs::File::create(path) {
+            let _ = serde_json::to_writer(std::io::BufWriter::new(f), self);
+        }
     }
 }
 

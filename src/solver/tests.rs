@@ -400,3 +400,20 @@ fn the_trust_region_is_scaled_per_variable() {
         r.x
     );
 }
+
+#[test]
+fn step_qps_are_solved_tightly_only_near_a_solution() {
+    // Far from a KKT point (walk's first iterations: stationarity 3e-2, violation 7,
+    // a predicted decrease of 0.25 on a model of size 1e2) the loose tolerance.
+    assert_eq!(qp_tolerance(7.0, 0.25, 1e2), LOOSE_QP_TOL);
+    // Near one, a thousandth of the KKT measure...
+    let t = qp_tolerance(1e-5, 1.0, 1.0);
+    assert!((t - 1e-8).abs() < 1e-20, "{t:e}");
+    // ... or less when the predicted decrease is small against the model: a gap of
+    // 1e-6 relative on a model of size 1e2 would be as large as the prediction.
+    let t = qp_tolerance(1e-1, 1e-4, 1e2);
+    assert!(t <= 1e-2 * 1e-4 / 1e2, "{t:e}");
+    // Never below the tight tolerance, and tight when a measure is undefined.
+    assert_eq!(qp_tolerance(0.0, 0.0, 1.0), qp::TIGHT_TOL);
+    assert_eq!(qp_tolerance(f64::NAN, f64::NAN, 1.0), qp::TIGHT_TOL);
+}
