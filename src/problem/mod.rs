@@ -201,6 +201,9 @@ macro_rules! with_series_len {
     };
 }
 
+// After the macro, which it uses.
+mod hessian;
+
 /// The continuous families in row order.
 struct Families<'a> {
     torque: TorqueLimits,

@@ -60,6 +60,19 @@ impl Nlp for Problem {
             .map(|b| (b.locals.clone(), b.rows.clone()))
             .collect()
     }
+    fn lagrangian_hessians(&self, x: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        // Each interval's cost residuals share the interval block's locals, so the cost's
+        // curvature splits into the interval blocks' shares (whole, not Gauss-Newton's).
+        if !self.cost_blocks_match_intervals() {
+            return None;
+        }
+        // The blocks of `blocks()`, in its order.
+        let which: Vec<usize> = (0..self.blocks.len())
+            .filter(|&b| !matches!(self.blocks[b].kind, BlockKind::Velocity { .. }))
+            .collect();
+        let cost_weight = 1.0 / self.cost_reference();
+        Some(self.weighted_row_hessians(x, w, &which, Some(cost_weight)))
+    }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()
     }

@@ -127,6 +127,31 @@ fn positive_definite(a: &[f64], n: usize) -> bool {
     true
 }
 
+impl BlockBfgs {
+    /// Replaces the learned matrix by the positive semidefinite part of a computed one
+    /// (row-major, symmetric): its eigenvalues clipped at zero. A matrix with a non-finite
+    /// entry is ignored. The region bounds the
+    /// step along the directions of negative curvature this drops.
+    pub fn set_semidefinite_part(&mut self, h: &[f64]) {
+        let n = self.vars.len();
+        assert_eq!(h.len(), n * n);
+        if n == 0 || h.iter().any(|v| !v.is_finite()) {
+            return;
+        }
+        let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(n, n, h));
+        let clipped =
+            nalgebra::DVector::from_iterator(n, eig.eigenvalues.iter().map(|&l| l.max(0.0)));
+        let v = &eig.eigenvectors;
+        let b = v * nalgebra::DMatrix::from_diagonal(&clipped) * v.transpose();
+        for i in 0..n {
+            for j in 0..n {
+                self.b[i * n + j] = 0.5 * (b[(i, j)] + b[(j, i)]);
+            }
+        }
+        self.initialised = true;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,5 +192,28 @@ mod tests {
             b.update(&s, &y);
             assert!(positive_definite(&b.b, 2), "after update {k}: {:?}", b.b);
         }
+    }
+
+    #[test]
+    fn the_semidefinite_part_clips_negative_curvature_only() {
+        // Eigenvalues 3 and -1 along (1, 1)/√2 and (1, -1)/√2.
+        let mut b = BlockBfgs::new(vec![4, 7], 1e-3);
+        b.set_semidefinite_part(&[1.0, 2.0, 2.0, 1.0]);
+        for (got, want) in b.b.iter().zip([1.5, 1.5, 1.5, 1.5]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", b.b);
+        }
+        // A positive definite matrix is kept; a non-finite one ignored.
+        b.set_semidefinite_part(&[2.0, 0.5, 0.5, 1.0]);
+        assert!(b
+            .b
+            .iter()
+            .zip([2.0, 0.5, 0.5, 1.0])
+            .all(|(g, w)| (g - w).abs() < 1e-12));
+        b.set_semidefinite_part(&[f64::NAN, 0.0, 0.0, 1.0]);
+        assert!(b
+            .b
+            .iter()
+            .zip([2.0, 0.5, 0.5, 1.0])
+            .all(|(g, w)| (g - w).abs() < 1e-12));
     }
 }

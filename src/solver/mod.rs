@@ -66,6 +66,14 @@ pub trait Nlp {
         vec![((0..self.n()).collect(), 0..self.m())]
     }
     fn eval(&self, x: &[f64], derivatives: bool) -> NlpEval;
+    /// For each entry of `blocks()`, its share of the Lagrangian's curvature as a
+    /// row-major matrix over its variables: `Σ_{r ∈ rows} w[r] ∇²g_r` plus a share of the
+    /// cost's curvature (`hess` or better), the shares summing to the whole. When the NLP can
+    /// compute these (and has a cost Hessian), the solver models the Lagrangian by their
+    /// positive semidefinite parts, in place of `hess` and of BFGS.
+    fn lagrangian_hessians(&self, _x: &[f64], _w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        None
+    }
     /// A name for row `row`'s family, for reporting infeasibility.
     fn row_family(&self, _row: usize) -> String {
         "constraint".into()
@@ -118,6 +126,10 @@ pub struct Settings {
     pub max_penalty: f64,
     /// Second-order corrections per rejected trial step (see `solve`).
     pub max_corrections: usize,
+    /// Iterations over which a cost decrease below [`CURVATURE_STALL`] switches the
+    /// blocks from BFGS to the NLP's computed curvature (0: computed from the first
+    /// accepted step; see [`CURVATURE_WINDOW`]).
+    pub curvature_window: usize,
 }
 
 impl Default for Settings {
@@ -133,6 +145,7 @@ impl Default for Settings {
             initial_penalty: 10.0,
             max_penalty: 1e9,
             max_corrections: 3,
+            curvature_window: CURVATURE_WINDOW,
         }
     }
 }
@@ -246,6 +259,9 @@ pub fn solve<N: Nlp>(
     let mut stalled = 0;
     let mut last_step = st.initial_radius;
     let mut qp_tol = LOOSE_QP_TOL;
+    // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
+    // than BFGS's.
+    let mut computed_curvature = false;
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
@@ -367,7 +383,9 @@ pub fn solve<N: Nlp>(
             }
         }
         let model_size = pred.abs() + mu * map.slack_sum(&sol.x);
-        let next_qp_tol = qp_tolerance(stationarity.max(viol), pred, model_size);
+        // Loosened at most tenfold per iteration: late on walk the stationarity jumped
+        // between 5e-4 and 9e-2 from one iteration to the next.
+        let next_qp_tol = qp_tolerance(stationarity.max(viol), pred, model_size).min(10.0 * qp_tol);
         if trace() {
             eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} compl {complementarity:.2e} f {} mu {mu:.1e} radius {radius:.1e} qp tol {qp_tol:.0e}", cur.ev.f);
         }
@@ -427,14 +445,21 @@ pub fn solve<N: Nlp>(
             // removed only 3-5× of the violation on walk, and with a larger region it
             // took a longer step instead.
             //
-            // The correction is repeated from its own result (a chord iteration on the
-            // same Jacobian) while each removes most of what is left: late on walk one
-            // correction took a boundary row's 0.37 to 1.1e-2, still above the filter's
-            // ceiling, so every step twice the last was rejected and the region stayed
-            // at 1e-3.
+            // The correction is repeated from its own result while each removes most of
+            // what is left: late on walk one correction took a boundary row's 0.37 to
+            // 1.1e-2, still above the filter's ceiling, so every step twice the last was
+            // rejected and the region stayed at 1e-3. The repeats linearise at their own
+            // point (a Newton projection; one evaluation with derivatives, a tenth of a
+            // QP): on the same Jacobian (a chord iteration) late walk corrections went
+            // 3.5e-4 → 4.9e-5 → 3.1e-5 and the step was still rejected.
             let mut base = trial;
-            for _ in 0..st.max_corrections {
-                let proj_point = projection(&base, &cur.ev.jac);
+            for k in 0..st.max_corrections {
+                let proj_point = if k == 0 {
+                    projection(&base, &cur.ev.jac)
+                } else {
+                    let here = at(base.x.clone(), true);
+                    projection(&here, &here.ev.jac)
+                };
                 // Only the rows active or violated at the trial point: the projection is
                 // short, and a row it breaks that was left out is put back and the QP
                 // re-solved (as for the step). With the step's reach, each correction
@@ -521,7 +546,7 @@ pub fn solve<N: Nlp>(
                 (theta - th_new) / (theta - slack).max(1e-300)
             };
             let t_eval = Instant::now();
-            let next = at(trial.x, true);
+            let mut next = at(trial.x, true);
             if trace() {
                 eprintln!(
                     "  {} step, rho {rho:.2}; eval with derivatives {:.0} ms",
@@ -534,7 +559,44 @@ pub fn solve<N: Nlp>(
             // Unclipped, walk's BFGS blocks grew to 1e8 × the cost's curvature and the
             // steps shrank to 1e-9.
             let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
-            update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost);
+            let t_curv = Instant::now();
+            let window = st.curvature_window;
+            if !computed_curvature && !learn_cost && history.len() >= window {
+                let before = match window {
+                    0 => f64::INFINITY,
+                    w => history[history.len() - w].cost,
+                };
+                if before - next.ev.f < CURVATURE_STALL * before.abs().max(1e-12) || window == 0 {
+                    if trace() {
+                        eprintln!("  curvature: the cost fell by less than {CURVATURE_STALL} in {window} iterations; computing it from now on");
+                    }
+                    computed_curvature = true;
+                }
+            }
+            let exact = if !computed_curvature {
+                None
+            } else {
+                let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
+                nlp.lagrangian_hessians(&next.x, &w)
+            };
+            if trace() && exact.is_some() {
+                eprintln!(
+                    "  curvature: computed blocks in {:.0} ms",
+                    t_curv.elapsed().as_secs_f64() * 1e3
+                );
+            }
+            match exact {
+                Some(hs) => {
+                    for ((bf, _), h) in blocks.iter_mut().zip(&hs) {
+                        bf.set_semidefinite_part(h);
+                    }
+                    // The blocks carry the cost's model now: clipping each block's sum,
+                    // not the constraints' part alone, keeps the cost's curvature
+                    // where it offsets the constraints' negative curvature.
+                    next.ev.hess.clear();
+                }
+                None => update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost),
+            }
             if rho > 0.5 && step > 0.5 * radius {
                 radius = (2.0 * radius).min(st.max_radius);
             }
@@ -633,6 +695,17 @@ pub fn solve<N: Nlp>(
     }
     finish(nlp, cur, status, iterations, start, history)
 }
+
+/// The blocks learn the Lagrangian's curvature by BFGS until the cost has fallen by less
+/// than CURVATURE_STALL (relative) over this many iterations; from then on they hold
+/// the curvature the NLP computes (`Nlp::lagrangian_hessians`), when it can. Far from a
+/// solution the computed curvature, made semidefinite and weighted by poor multipliers,
+/// is the stiffer model: from walk's initial guess it had the cost at 0.61 after 30
+/// iterations where BFGS had it at 0.29. Near one BFGS stalls: walk after 300
+/// iterations had its stationarity at 0.57 and the region at 5e-3, and from that plan
+/// the computed curvature took the stationarity to 4e-4 in 16 iterations.
+const CURVATURE_WINDOW: usize = 20;
+const CURVATURE_STALL: f64 = 1e-2;
 
 /// The step QPs' tolerance far from a solution (see [`qp_tolerance`]).
 const LOOSE_QP_TOL: f64 = 1e-6;
@@ -1121,7 +1194,12 @@ fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], 
         nlp.variable_label(longest),
         x[longest],
         trial.ev.f - cur.ev.f,
-        lin + quad,
+        // With computed curvature the cost's own Hessian is inside the blocks.
+        if cur.ev.hess.is_empty() {
+            lin + model_quad
+        } else {
+            lin + quad
+        },
         lin,
         quad,
         model_quad,

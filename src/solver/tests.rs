@@ -87,6 +87,110 @@ fn hock_schittkowski_71() {
     assert!(r.iterations < 60, "{} iterations", r.iterations);
 }
 
+/// HS71 with its cost's curvature modelled (the semidefinite part of its Hessian) and
+/// the whole Lagrangian's computed.
+struct Hs71Computed(Hs71);
+
+impl Nlp for Hs71Computed {
+    fn n(&self) -> usize {
+        4
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &self.0.lo
+    }
+    fn upper(&self) -> &[f64] {
+        &self.0.hi
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        row == 1
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], d: bool) -> NlpEval {
+        // The QP needs a convex model: the cost Hessian's semidefinite part.
+        let mut ev = self.0.eval(x, d);
+        let h = Self::cost_hessian(x);
+        let mut part = BlockBfgs::new((0..4).collect(), 0.0);
+        part.set_semidefinite_part(&h.iter().flatten().copied().collect::<Vec<_>>());
+        for i in 0..4 {
+            for j in i..4 {
+                ev.hess.push((i, j, part.b[i * 4 + j]));
+            }
+        }
+        ev
+    }
+    fn lagrangian_hessians(&self, x: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let mut h = Self::cost_hessian(x);
+        for i in 0..4 {
+            for j in 0..4 {
+                // −∂²(x₁x₂x₃x₄) and 2 I.
+                let prod: f64 = (0..4).filter(|&k| k != i && k != j).map(|k| x[k]).product();
+                if i != j {
+                    h[i][j] -= w[0] * prod;
+                } else {
+                    h[i][j] += 2.0 * w[1];
+                }
+            }
+        }
+        Some(vec![h.iter().flatten().copied().collect()])
+    }
+}
+
+impl Hs71Computed {
+    fn cost_hessian(x: &[f64]) -> [[f64; 4]; 4] {
+        // f = x₁x₄(x₁ + x₂ + x₃) + x₃
+        let mut h = [[0.0; 4]; 4];
+        h[0][0] = 2.0 * x[3];
+        h[0][1] = x[3];
+        h[0][2] = x[3];
+        h[0][3] = 2.0 * x[0] + x[1] + x[2];
+        h[1][3] = x[0];
+        h[2][3] = x[0];
+        for i in 0..4 {
+            for j in 0..i {
+                h[i][j] = h[j][i];
+            }
+        }
+        h
+    }
+}
+
+#[test]
+fn computed_curvature_solves_hock_schittkowski_71() {
+    let nlp = Hs71Computed(Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    });
+    let run = |window: usize| {
+        let st = Settings {
+            max_iterations: 200,
+            curvature_window: window,
+            ..Default::default()
+        };
+        solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true)
+    };
+    let computed = run(0);
+    assert_eq!(computed.status, Status::Converged, "{:?}", computed.x);
+    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
+    for i in 0..4 {
+        assert!((computed.x[i] - want[i]).abs() < 1e-5, "{:?}", computed.x);
+    }
+    // With the whole curvature known from the first step on, fewer iterations than
+    // BFGS (which never switches here: the cost does not stall for 20 iterations).
+    let learned = run(CURVATURE_WINDOW);
+    assert_eq!(learned.status, Status::Converged);
+    assert!(
+        computed.iterations < learned.iterations,
+        "computed {} against learned {}",
+        computed.iterations,
+        learned.iterations
+    );
+}
+
 /// min |A x − b|² s.t. x₀ + x₁ + x₂ = 1, x ≥ 0 (a Gauss-Newton cost, exact Hessian).
 struct Cls;
 

@@ -832,3 +832,101 @@ fn inequalities_hold_exactly_at_interval_ends() {
     }
     assert!(checked > 1000, "{checked}");
 }
+
+/// The solver's model of the Lagrangian (`Problem::weighted_row_hessians`, one matrix
+/// per block, by forward differences of exact gradients) against central differences
+/// of the whole problem's `Σ w_r ∇g_r` along a random direction: the blocks must carry
+/// all of the rows' curvature and only theirs, and with the cost, the cost's.
+#[test]
+fn block_hessians_carry_the_whole_curvature() {
+    use multicontact::problem::BlockKind;
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let x = pb.variables(&random_p(&pb, 5));
+    let n = x.len();
+    let mut rng = Rng::new(8);
+    let w: Vec<f64> = (0..pb.rows.len())
+        .map(|r| rng.next() / pb.rows[r].scale)
+        .collect();
+    let mut v = rng.vec(n, 1.0);
+    for vi in v.iter_mut().skip(pb.n_params()) {
+        *vi = 0.0;
+    }
+    let which: Vec<usize> = (0..pb.blocks.len())
+        .filter(|&b| !matches!(pb.blocks[b].kind, BlockKind::Velocity { .. }))
+        .collect();
+    let apply = |hs: &[Vec<f64>]| -> Vec<f64> {
+        let mut hv = vec![0.0; n];
+        for (h, &b) in hs.iter().zip(&which) {
+            let loc = &pb.blocks[b].locals;
+            let k = loc.len();
+            for i in 0..k {
+                for j in 0..k {
+                    hv[loc[i]] += h[i * k + j] * v[loc[j]];
+                }
+            }
+        }
+        hv
+    };
+    let rows_only = apply(&pb.weighted_row_hessians(&x, &w, &which, None));
+    let jtw = |x: &[f64]| -> Vec<f64> {
+        let mut g = vec![0.0; n];
+        for &(r, c, val) in &pb.evaluate(x, true).jacobian {
+            g[c] += w[r] * val;
+        }
+        g
+    };
+    let eps = 1e-6;
+    let shifted = |s: f64| -> Vec<f64> { x.iter().zip(&v).map(|(a, b)| a + s * b).collect() };
+    let (gp, gm) = (jtw(&shifted(eps)), jtw(&shifted(-eps)));
+    let reference: Vec<f64> = (0..n).map(|i| (gp[i] - gm[i]) / (2.0 * eps)).collect();
+    let size = reference.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+    let worst = (0..n)
+        .map(|i| (rows_only[i] - reference[i]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(size > 1.0, "a curvature to check: {size:e}");
+    assert!(
+        worst <= 1e-5 * size,
+        "block curvature off by {worst:e} of {size:e}"
+    );
+    // The cost's share: the Hessian of cw Σ r², against central differences of its
+    // gradient 2 cw Jᵣᵀ r; it differs from Gauss-Newton's 2 cw JᵣᵀJᵣ by 2 cw Σ r ∇²r.
+    let cw = 0.37;
+    let with_cost = apply(&pb.weighted_row_hessians(&x, &w, &which, Some(cw)));
+    let cost_grad = |x: &[f64]| -> Vec<f64> {
+        let ev = pb.evaluate(x, true);
+        let mut g = vec![0.0; n];
+        for &(r, c, val) in &ev.residual_jacobian {
+            g[c] += 2.0 * cw * ev.residuals[r] * val;
+        }
+        g
+    };
+    let (cp, cm) = (cost_grad(&shifted(eps)), cost_grad(&shifted(-eps)));
+    let cost_ref: Vec<f64> = (0..n).map(|i| (cp[i] - cm[i]) / (2.0 * eps)).collect();
+    let ev = pb.evaluate(&x, true);
+    let mut jv = vec![0.0; ev.residuals.len()];
+    for &(r, c, val) in &ev.residual_jacobian {
+        jv[r] += val * v[c];
+    }
+    let mut gn = vec![0.0; n];
+    for &(r, c, val) in &ev.residual_jacobian {
+        gn[c] += 2.0 * cw * val * jv[r];
+    }
+    let cost_size = cost_ref.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+    let worst = (0..n)
+        .map(|i| (with_cost[i] - rows_only[i] - cost_ref[i]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(cost_size > 0.0);
+    assert!(
+        worst <= 1e-5 * cost_size,
+        "cost share off by {worst:e} of {cost_size:e}"
+    );
+    // And the second-order term is there: Gauss-Newton alone is measurably off.
+    let gn_off = (0..n)
+        .map(|i| (gn[i] - cost_ref[i]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        gn_off > 1e-3 * cost_size,
+        "Gauss-Newton off by only {gn_off:e}"
+    );
+    assert!(pb.cost_blocks_match_intervals());
+}

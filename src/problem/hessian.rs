@@ -1,0 +1,203 @@
+//! The Lagrangian's curvature per block: `Σ_r w_r ∇²g_r` over a block's locals, by
+//! forward differences of the rows' exact (dual-number) gradients, plus on an interval's
+//! block the same interval's cost curvature (by differences of its exact gradient too).
+//!
+//! A partitioned BFGS learns a block's curvature from one step per iteration, so a
+//! block of k locals needs on the order of k steps to know its curvature; on walk
+//! (blocks of tens of locals) the iterates took steps of 1-4 region units for cost
+//! decreases of 1e-3 for hundreds of iterations. Differences of exact gradients give
+//! the whole block at every iteration for k gradient evaluations of the block.
+
+use super::{Block, BlockKind, Context, Problem, D, DIRS};
+use crate::scalar::Scalar;
+
+/// The forward difference step, relative to `1 + |x|`: the gradients are exact to
+/// round-off, so the error is `h · |∇³g|` against `ε_mach · |∇g| / h`.
+const RELATIVE_STEP: f64 = 1e-7;
+
+impl Problem {
+    /// For each block index in `which` (into `self.blocks`), the row-major symmetric
+    /// matrix `Σ_{r ∈ rows} w[r] ∇²g_r` over the block's locals, at the variables `x`
+    /// (P and the epigraph variables, which enter linearly and have no curvature). With
+    /// `cost_weight`, an interval's block also gets the Hessian of `cost_weight · Σ r²`
+    /// over the same interval's cost residuals (which share its locals).
+    pub fn weighted_row_hessians(
+        &self,
+        x: &[f64],
+        w: &[f64],
+        which: &[usize],
+        cost_weight: Option<f64>,
+    ) -> Vec<Vec<f64>> {
+        assert_eq!(x.len(), self.n_vars());
+        assert_eq!(w.len(), self.rows.len());
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, 2);
+        let parts: Vec<Vec<(usize, usize)>> = (0..threads)
+            .map(|t| {
+                which
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .skip(t)
+                    .step_by(threads)
+                    .collect()
+            })
+            .collect();
+        let done: Vec<Vec<(usize, Vec<f64>)>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = parts
+                .iter()
+                .map(|part| scope.spawn(move || self.hessians_of(x, w, part, cost_weight)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("hessian thread"))
+                .collect()
+        });
+        let mut out = vec![Vec::new(); which.len()];
+        for (k, h) in done.into_iter().flatten() {
+            out[k] = h;
+        }
+        out
+    }
+
+    /// The cost block with the same phase and interval as block `b`, if any.
+    fn cost_block_of(&self, b: usize) -> Option<usize> {
+        let BlockKind::Interval { phase, interval } = self.blocks[b].kind else {
+            return None;
+        };
+        self.cost_blocks.iter().position(|c| {
+            matches!(c.kind, BlockKind::Cost { phase: p, interval: i } if p == phase && i == interval)
+        })
+    }
+
+    /// Whether every cost block shares an interval's block (so that the Gauss-Newton
+    /// model is wholly carried by `weighted_row_hessians` over all interval blocks).
+    pub fn cost_blocks_match_intervals(&self) -> bool {
+        let found: Vec<usize> = (0..self.blocks.len())
+            .filter_map(|b| self.cost_block_of(b))
+            .collect();
+        (0..self.cost_blocks.len()).all(|c| found.contains(&c))
+            && (0..self.cost_blocks.len()).all(|c| {
+                self.cost_blocks[c].locals == self.blocks[self.interval_block_of(c)].locals
+            })
+    }
+
+    fn interval_block_of(&self, c: usize) -> usize {
+        (0..self.blocks.len())
+            .find(|&b| self.cost_block_of(b) == Some(c))
+            .unwrap_or(0)
+    }
+
+    fn hessians_of(
+        &self,
+        x: &[f64],
+        w: &[f64],
+        part: &[(usize, usize)],
+        cost_weight: Option<f64>,
+    ) -> Vec<(usize, Vec<f64>)> {
+        with_series_len!(self.sc.planner.taylor_order, NS, {
+            let mut buf = Buffers::<NS> {
+                cx: Context::<NS>::new(self),
+                slot: vec![u16::MAX; x.len()],
+                vals: Vec::new(),
+                xp: x.to_vec(),
+            };
+            let mut out = Vec::with_capacity(part.len());
+            for &(k, b) in part {
+                let block = &self.blocks[b];
+                let n = block.locals.len();
+                let mut h = vec![0.0; n * n];
+                if block.rows.clone().any(|r| w[r] != 0.0) {
+                    let first = block.rows.start;
+                    self.add_difference_hessian(block, x, &|r, _| w[first + r], &mut buf, &mut h);
+                }
+                if let (Some(cw), Some(c)) = (cost_weight, self.cost_block_of(b)) {
+                    // The cost's whole curvature, 2 cw (JᵣᵀJᵣ + Σ r ∇²r): at an optimum
+                    // the torques are not small, so Gauss-Newton alone is not it.
+                    let cb = &self.cost_blocks[c];
+                    debug_assert_eq!(cb.locals, block.locals);
+                    self.add_difference_hessian(cb, x, &|_, r| 2.0 * cw * r, &mut buf, &mut h);
+                }
+                for i in 0..n {
+                    for j in 0..i {
+                        let s = 0.5 * (h[i * n + j] + h[j * n + i]);
+                        h[i * n + j] = s;
+                        h[j * n + i] = s;
+                    }
+                }
+                out.push((k, h));
+            }
+            out
+        })
+    }
+
+    /// Adds to `h` (row-major over `block.locals`) the forward-difference Jacobian of
+    /// `Σ_r coef(r, g_r) ∇g_r` over the block's rows (`r` counted within the block),
+    /// the gradient of `Σ w_r g_r` for `coef = w_r` and of `cw Σ g_r²` for `2 cw g_r`.
+    fn add_difference_hessian<const NS: usize>(
+        &self,
+        block: &Block,
+        x: &[f64],
+        coef: &dyn Fn(usize, f64) -> f64,
+        buf: &mut Buffers<NS>,
+        h: &mut [f64],
+    ) {
+        let n = block.locals.len();
+        let g0 = self.weighted_gradient(block, coef, buf);
+        for (j, &v) in block.locals.iter().enumerate() {
+            let step = RELATIVE_STEP * (1.0 + x[v].abs());
+            buf.xp[v] = x[v] + step;
+            let gj = self.weighted_gradient(block, coef, buf);
+            buf.xp[v] = x[v];
+            for i in 0..n {
+                h[i * n + j] += (gj[i] - g0[i]) / step;
+            }
+        }
+    }
+
+    /// `Σ_r coef(r, g_r) ∇g_r` over the block's locals, at `buf.xp`.
+    fn weighted_gradient<const NS: usize>(
+        &self,
+        block: &Block,
+        coef: &dyn Fn(usize, f64) -> f64,
+        buf: &mut Buffers<NS>,
+    ) -> Vec<f64> {
+        let mut g = vec![0.0; block.locals.len()];
+        for (ci, chunk) in block.locals.chunks(DIRS).enumerate() {
+            for (d, &v) in chunk.iter().enumerate() {
+                buf.slot[v] = d as u16;
+            }
+            let (slot, xp) = (&buf.slot, &buf.xp);
+            let get = |i: usize| -> D {
+                match slot[i] {
+                    u16::MAX => D::cst(xp[i]),
+                    s => D::var(xp[i], s as usize),
+                }
+            };
+            buf.vals.clear();
+            self.block_rows::<D, NS>(block, &get, &mut buf.cx.d, &mut buf.vals);
+            for (r, v) in buf.vals.iter().enumerate() {
+                let c = coef(r, v.re);
+                if c != 0.0 {
+                    for d in 0..chunk.len() {
+                        g[ci * DIRS + d] += c * v.eps[d];
+                    }
+                }
+            }
+            for &v in chunk {
+                buf.slot[v] = u16::MAX;
+            }
+        }
+        g
+    }
+}
+
+/// Scratch space of one thread.
+struct Buffers<const NS: usize> {
+    cx: Context<NS>,
+    slot: Vec<u16>,
+    vals: Vec<D>,
+    /// The point being differentiated at (`x` with one local moved).
+    xp: Vec<f64>,
+}
