@@ -1,5 +1,6 @@
 //! Planning: build the problem, choose an initial guess, solve, verify densely.
 
+use crate::model::scenario::Curvature;
 use crate::model::Scenario;
 use crate::problem::init::Init;
 use crate::problem::verify::Verification;
@@ -55,6 +56,11 @@ pub fn plan(
     };
     let settings = Settings {
         max_iterations: problem.sc.planner.max_iterations,
+        curvature_window: match problem.sc.planner.curvature {
+            Curvature::Learned => None,
+            Curvature::Computed => Some(0),
+            Curvature::Auto => Some(solver::CURVATURE_WINDOW),
+        },
         ..Default::default()
     };
     let reference = problem.cost_reference();

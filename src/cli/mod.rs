@@ -364,6 +364,11 @@ pub struct PlanArgs {
     /// Band on the closure residual over every interval, m and rad (0: off)
     #[arg(long, value_name = "TOL")]
     pub closure_tolerance: Option<f64>,
+    /// The Lagrangian's curvature model: learned (BFGS, the default), computed per block
+    /// from the first step (best to refine a warm start), or auto (BFGS until the cost
+    /// stalls, then computed)
+    #[arg(long, value_enum)]
+    pub curvature: Option<crate::model::scenario::Curvature>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -383,6 +388,7 @@ impl PlanArgs {
             degree: self.degree,
             continuity: self.continuity,
             closure_tolerance: self.closure_tolerance,
+            curvature: self.curvature,
             ..Default::default()
         }
     }

@@ -64,6 +64,7 @@ pub struct PlannerFile {
     pub degree: Option<usize>,
     pub continuity: Option<usize>,
     pub force_degree: Option<usize>,
+    pub curvature: Option<Curvature>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -100,6 +101,18 @@ pub enum ForceMode {
     Computed,
     Variables,
 }
+/// How the planner models the Lagrangian's curvature (README, "The planner today").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Curvature {
+    /// Partitioned BFGS throughout.
+    Learned,
+    /// Computed per block from the first accepted step (best from a warm start).
+    Computed,
+    /// BFGS until the cost falls by less than 1 % over 20 iterations, then computed.
+    Auto,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum CostMode {
@@ -139,6 +152,7 @@ pub struct PlannerSettings {
     pub continuity: usize,
     /// Degree of the force B-splines when forces = "variables" (3: the paper's 4th order).
     pub force_degree: usize,
+    pub curvature: Curvature,
 }
 
 impl Default for PlannerSettings {
@@ -159,6 +173,7 @@ impl Default for PlannerSettings {
             degree: 5,
             continuity: 2,
             force_degree: 3,
+            curvature: Curvature::Learned,
         }
     }
 }
@@ -182,6 +197,7 @@ impl PlannerSettings {
             degree: Some(self.degree),
             continuity: Some(self.continuity),
             force_degree: Some(self.force_degree),
+            curvature: Some(self.curvature),
         }
     }
 
@@ -204,6 +220,7 @@ impl PlannerSettings {
             degree: p.degree.unwrap_or(d.degree),
             continuity: p.continuity.unwrap_or(d.continuity),
             force_degree: p.force_degree.unwrap_or(d.force_degree),
+            curvature: p.curvature.unwrap_or(d.curvature),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
         if !(1..=3).contains(&s.case) {
@@ -603,6 +620,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         degree: o.degree.or(base.degree),
         continuity: o.continuity.or(base.continuity),
         force_degree: o.force_degree.or(base.force_degree),
+        curvature: o.curvature.or(base.curvature),
     }
 }
 

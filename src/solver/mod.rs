@@ -128,8 +128,8 @@ pub struct Settings {
     pub max_corrections: usize,
     /// Iterations over which a cost decrease below [`CURVATURE_STALL`] switches the
     /// blocks from BFGS to the NLP's computed curvature (0: computed from the first
-    /// accepted step; see [`CURVATURE_WINDOW`]).
-    pub curvature_window: usize,
+    /// accepted step; None: BFGS throughout; see [`CURVATURE_WINDOW`]).
+    pub curvature_window: Option<usize>,
 }
 
 impl Default for Settings {
@@ -145,7 +145,7 @@ impl Default for Settings {
             initial_penalty: 10.0,
             max_penalty: 1e9,
             max_corrections: 3,
-            curvature_window: CURVATURE_WINDOW,
+            curvature_window: None,
         }
     }
 }
@@ -560,8 +560,10 @@ pub fn solve<N: Nlp>(
             // steps shrank to 1e-9.
             let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
             let t_curv = Instant::now();
-            let window = st.curvature_window;
-            if !computed_curvature && !learn_cost && history.len() >= window {
+            if let Some(window) = st
+                .curvature_window
+                .filter(|&w| !computed_curvature && !learn_cost && history.len() >= w)
+            {
                 let before = match window {
                     0 => f64::INFINITY,
                     w => history[history.len() - w].cost,
@@ -696,15 +698,18 @@ pub fn solve<N: Nlp>(
     finish(nlp, cur, status, iterations, start, history)
 }
 
-/// The blocks learn the Lagrangian's curvature by BFGS until the cost has fallen by less
-/// than CURVATURE_STALL (relative) over this many iterations; from then on they hold
-/// the curvature the NLP computes (`Nlp::lagrangian_hessians`), when it can. Far from a
-/// solution the computed curvature, made semidefinite and weighted by poor multipliers,
-/// is the stiffer model: from walk's initial guess it had the cost at 0.61 after 30
-/// iterations where BFGS had it at 0.29. Near one BFGS stalls: walk after 300
-/// iterations had its stationarity at 0.57 and the region at 5e-3, and from that plan
-/// the computed curvature took the stationarity to 4e-4 in 16 iterations.
-const CURVATURE_WINDOW: usize = 20;
+/// With `curvature_window = Some(CURVATURE_WINDOW)` (the planner's `curvature = "auto"`)
+/// the blocks learn the Lagrangian's curvature by BFGS until the cost has fallen by less
+/// than CURVATURE_STALL (relative) over this many iterations, and from then on hold the
+/// curvature the NLP computes (`Nlp::lagrangian_hessians`). Far from a solution the
+/// computed curvature, made semidefinite and weighted by poor multipliers, is the
+/// stiffer model: from walk's guess it had the cost at 0.61 (scaled) after 30
+/// iterations where BFGS had it at 0.29. Near one BFGS stalls: after 300 iterations
+/// walk's stationarity was 0.57 with the region at 5e-3, and from that plan the
+/// computed curvature took it to 1e-4 in 30 iterations. Switched by this rule on a cold
+/// start (at iteration 138), walk was at 0.2292 after 250 iterations against BFGS's
+/// 0.2256, so the planner's default stays BFGS.
+pub const CURVATURE_WINDOW: usize = 20;
 const CURVATURE_STALL: f64 = 1e-2;
 
 /// The step QPs' tolerance far from a solution (see [`qp_tolerance`]).

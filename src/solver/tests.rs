@@ -165,7 +165,7 @@ fn computed_curvature_solves_hock_schittkowski_71() {
         lo: vec![1.0; 4],
         hi: vec![5.0; 4],
     });
-    let run = |window: usize| {
+    let run = |window: Option<usize>| {
         let st = Settings {
             max_iterations: 200,
             curvature_window: window,
@@ -173,15 +173,15 @@ fn computed_curvature_solves_hock_schittkowski_71() {
         };
         solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true)
     };
-    let computed = run(0);
+    let computed = run(Some(0));
     assert_eq!(computed.status, Status::Converged, "{:?}", computed.x);
     let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
     for i in 0..4 {
         assert!((computed.x[i] - want[i]).abs() < 1e-5, "{:?}", computed.x);
     }
     // With the whole curvature known from the first step on, fewer iterations than
-    // BFGS (which never switches here: the cost does not stall for 20 iterations).
-    let learned = run(CURVATURE_WINDOW);
+    // BFGS.
+    let learned = run(None);
     assert_eq!(learned.status, Status::Converged);
     assert!(
         computed.iterations < learned.iterations,
