@@ -364,9 +364,9 @@ pub struct PlanArgs {
     /// Band on the closure residual over every interval, m and rad (0: off)
     #[arg(long, value_name = "TOL")]
     pub closure_tolerance: Option<f64>,
-    /// The Lagrangian's curvature model: learned (BFGS, the default), computed per block
-    /// from the first step (best to refine a warm start), or auto (BFGS until the cost
-    /// stalls, then computed)
+    /// The Lagrangian's curvature model: learned (BFGS), computed per block from the
+    /// first step (best to refine a warm start), or auto (BFGS until the cost stalls,
+    /// then computed; the default)
     #[arg(long, value_enum)]
     pub curvature: Option<crate::model::scenario::Curvature>,
     #[command(flatten)]

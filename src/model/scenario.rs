@@ -173,7 +173,7 @@ impl Default for PlannerSettings {
             degree: 5,
             continuity: 2,
             force_degree: 3,
-            curvature: Curvature::Learned,
+            curvature: Curvature::Auto,
         }
     }
 }

@@ -707,8 +707,8 @@ pub fn solve<N: Nlp>(
 /// iterations where BFGS had it at 0.29. Near one BFGS stalls: after 300 iterations
 /// walk's stationarity was 0.57 with the region at 5e-3, and from that plan the
 /// computed curvature took it to 1e-4 in 30 iterations. Switched by this rule on a cold
-/// start (at iteration 138), walk was at 0.2292 after 250 iterations against BFGS's
-/// 0.2256, so the planner's default stays BFGS.
+/// start (at iteration 138), walk's plan cost 2 685 after 250 iterations, against 2 707
+/// with BFGS throughout (the same code otherwise), so `auto` is the planner's default.
 pub const CURVATURE_WINDOW: usize = 20;
 const CURVATURE_STALL: f64 = 1e-2;
 
