@@ -71,22 +71,19 @@ impl Problem {
         })
     }
 
-    /// Whether every cost block shares an interval's block (so that the Gauss-Newton
-    /// model is wholly carried by `weighted_row_hessians` over all interval blocks).
+    /// Whether every cost block shares an interval's block (so that the cost's curvature
+    /// is wholly carried by `weighted_row_hessians` over all interval blocks).
     pub fn cost_blocks_match_intervals(&self) -> bool {
-        let found: Vec<usize> = (0..self.blocks.len())
-            .filter_map(|b| self.cost_block_of(b))
-            .collect();
-        (0..self.cost_blocks.len()).all(|c| found.contains(&c))
-            && (0..self.cost_blocks.len()).all(|c| {
-                self.cost_blocks[c].locals == self.blocks[self.interval_block_of(c)].locals
-            })
-    }
-
-    fn interval_block_of(&self, c: usize) -> usize {
-        (0..self.blocks.len())
-            .find(|&b| self.cost_block_of(b) == Some(c))
-            .unwrap_or(0)
+        let mut seen = vec![false; self.cost_blocks.len()];
+        for b in 0..self.blocks.len() {
+            if let Some(c) = self.cost_block_of(b) {
+                if self.cost_blocks[c].locals != self.blocks[b].locals {
+                    return false;
+                }
+                seen[c] = true;
+            }
+        }
+        seen.iter().all(|&s| s)
     }
 
     fn hessians_of(

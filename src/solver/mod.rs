@@ -564,15 +564,15 @@ pub fn solve<N: Nlp>(
                 .curvature_window
                 .filter(|&w| !computed_curvature && !learn_cost && history.len() >= w)
             {
-                let before = match window {
-                    0 => f64::INFINITY,
-                    w => history[history.len() - w].cost,
-                };
-                if before - next.ev.f < CURVATURE_STALL * before.abs().max(1e-12) || window == 0 {
-                    if trace() {
-                        eprintln!("  curvature: the cost fell by less than {CURVATURE_STALL} in {window} iterations; computing it from now on");
+                computed_curvature = match window {
+                    0 => true,
+                    w => {
+                        let before = history[history.len() - w].cost;
+                        before - next.ev.f < CURVATURE_STALL * before.abs().max(1e-12)
                     }
-                    computed_curvature = true;
+                };
+                if trace() && computed_curvature {
+                    eprintln!("  curvature: computed from iteration {it} on (window {window})");
                 }
             }
             let exact = if !computed_curvature {
