@@ -5,7 +5,7 @@
 //! with unit row weights and the cost; median of 3).
 
 use multicontact::model::Scenario;
-use multicontact::problem::{BlockKind, Problem};
+use multicontact::problem::Problem;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -46,9 +46,7 @@ fn main() {
             std::hint::black_box(pb.evaluate(&p, false));
         });
         let w: Vec<f64> = pb.rows.iter().map(|r| 1.0 / r.scale).collect();
-        let which: Vec<usize> = (0..pb.blocks.len())
-            .filter(|&b| !matches!(pb.blocks[b].kind, BlockKind::Velocity { .. }))
-            .collect();
+        let which = pb.curved_blocks();
         let cw = 1.0 / pb.cost_reference();
         let curvature = median(3, || {
             std::hint::black_box(pb.weighted_row_hessians(&p, &w, &which, Some(cw)));

@@ -61,6 +61,14 @@ impl Problem {
         out
     }
 
+    /// The blocks whose rows have curvature (every block but the linear velocity
+    /// bounds), in order: the solver's quasi-Newton and computed blocks.
+    pub fn curved_blocks(&self) -> Vec<usize> {
+        (0..self.blocks.len())
+            .filter(|&b| !matches!(self.blocks[b].kind, BlockKind::Velocity { .. }))
+            .collect()
+    }
+
     /// The cost block with the same phase and interval as block `b`, if any.
     fn cost_block_of(&self, b: usize) -> Option<usize> {
         let BlockKind::Interval { phase, interval } = self.blocks[b].kind else {

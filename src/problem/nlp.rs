@@ -1,7 +1,7 @@
 //! The motion problem as the solver's NLP: cost `Σ r²` with its Gauss-Newton model,
 //! rows scaled by their units, one quasi-Newton block per interval and boundary.
 
-use super::{BlockKind, Problem};
+use super::Problem;
 use crate::solver::{Nlp, NlpEval};
 use crate::trajectory::params::ParamKind;
 use std::ops::Range;
@@ -54,10 +54,9 @@ impl Nlp for Problem {
     }
     fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
         // Linear rows have no curvature to learn.
-        self.blocks
-            .iter()
-            .filter(|b| !matches!(b.kind, BlockKind::Velocity { .. }))
-            .map(|b| (b.locals.clone(), b.rows.clone()))
+        self.curved_blocks()
+            .into_iter()
+            .map(|b| (self.blocks[b].locals.clone(), self.blocks[b].rows.clone()))
             .collect()
     }
     fn lagrangian_hessians(&self, x: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
@@ -67,11 +66,8 @@ impl Nlp for Problem {
             return None;
         }
         // The blocks of `blocks()`, in its order.
-        let which: Vec<usize> = (0..self.blocks.len())
-            .filter(|&b| !matches!(self.blocks[b].kind, BlockKind::Velocity { .. }))
-            .collect();
         let cost_weight = 1.0 / self.cost_reference();
-        Some(self.weighted_row_hessians(x, w, &which, Some(cost_weight)))
+        Some(self.weighted_row_hessians(x, w, &self.curved_blocks(), Some(cost_weight)))
     }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()

@@ -28,6 +28,29 @@ impl BlockBfgs {
         }
     }
 
+    /// Replaces the learned matrix by the positive semidefinite part of a computed one
+    /// (row-major, symmetric): its eigenvalues clipped at zero. A matrix with a non-finite
+    /// entry is ignored. The region bounds the step along the directions of negative
+    /// curvature this drops.
+    pub fn set_semidefinite_part(&mut self, h: &[f64]) {
+        let n = self.vars.len();
+        assert_eq!(h.len(), n * n);
+        if n == 0 || h.iter().any(|v| !v.is_finite()) {
+            return;
+        }
+        let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(n, n, h));
+        let clipped =
+            nalgebra::DVector::from_iterator(n, eig.eigenvalues.iter().map(|&l| l.max(0.0)));
+        let v = &eig.eigenvectors;
+        let b = v * nalgebra::DMatrix::from_diagonal(&clipped) * v.transpose();
+        for i in 0..n {
+            for j in 0..n {
+                self.b[i * n + j] = 0.5 * (b[(i, j)] + b[(j, i)]);
+            }
+        }
+        self.initialised = true;
+    }
+
     /// The update for the block's step `s` and gradient change `y` (both over `vars`).
     pub fn update(&mut self, s: &[f64], y: &[f64]) {
         let n = self.vars.len();
@@ -125,31 +148,6 @@ fn positive_definite(a: &[f64], n: usize) -> bool {
         }
     }
     true
-}
-
-impl BlockBfgs {
-    /// Replaces the learned matrix by the positive semidefinite part of a computed one
-    /// (row-major, symmetric): its eigenvalues clipped at zero. A matrix with a non-finite
-    /// entry is ignored. The region bounds the
-    /// step along the directions of negative curvature this drops.
-    pub fn set_semidefinite_part(&mut self, h: &[f64]) {
-        let n = self.vars.len();
-        assert_eq!(h.len(), n * n);
-        if n == 0 || h.iter().any(|v| !v.is_finite()) {
-            return;
-        }
-        let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(n, n, h));
-        let clipped =
-            nalgebra::DVector::from_iterator(n, eig.eigenvalues.iter().map(|&l| l.max(0.0)));
-        let v = &eig.eigenvectors;
-        let b = v * nalgebra::DMatrix::from_diagonal(&clipped) * v.transpose();
-        for i in 0..n {
-            for j in 0..n {
-                self.b[i * n + j] = 0.5 * (b[(i, j)] + b[(j, i)]);
-            }
-        }
-        self.initialised = true;
-    }
 }
 
 #[cfg(test)]

@@ -839,7 +839,6 @@ fn inequalities_hold_exactly_at_interval_ends() {
 /// all of the rows' curvature and only theirs, and with the cost, the cost's.
 #[test]
 fn block_hessians_carry_the_whole_curvature() {
-    use multicontact::problem::BlockKind;
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let x = pb.variables(&random_p(&pb, 5));
     let n = x.len();
@@ -851,9 +850,7 @@ fn block_hessians_carry_the_whole_curvature() {
     for vi in v.iter_mut().skip(pb.n_params()) {
         *vi = 0.0;
     }
-    let which: Vec<usize> = (0..pb.blocks.len())
-        .filter(|&b| !matches!(pb.blocks[b].kind, BlockKind::Velocity { .. }))
-        .collect();
+    let which = pb.curved_blocks();
     let apply = |hs: &[Vec<f64>]| -> Vec<f64> {
         let mut hv = vec![0.0; n];
         for (h, &b) in hs.iter().zip(&which) {
