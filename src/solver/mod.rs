@@ -265,6 +265,19 @@ pub fn solve<N: Nlp>(
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
+    if st.curvature_window == Some(0) && !learn_cost {
+        // Computed from the start (a warm start's refinement): the first model is the
+        // cost's own curvature, since no multipliers are known yet. With the blocks'
+        // initial 1e-3 × identity, the first step from a walk plan whose rows held to
+        // 8e-6 broke them by 0.6.
+        if let Some(hs) = nlp.lagrangian_hessians(&cur.x, &vec![0.0; m]) {
+            for ((bf, _), h) in blocks.iter_mut().zip(&hs) {
+                bf.set_semidefinite_part(h);
+            }
+            cur.ev.hess.clear();
+            computed_curvature = true;
+        }
+    }
     for it in 0..st.max_iterations {
         iterations = it + 1;
         let viol = violation(nlp, &cur.gs);
@@ -452,9 +465,20 @@ pub fn solve<N: Nlp>(
             // point (a Newton projection; one evaluation with derivatives, a tenth of a
             // QP): on the same Jacobian (a chord iteration) late walk corrections went
             // 3.5e-4 → 4.9e-5 → 3.1e-5 and the step was still rejected.
+            //
+            // With the computed curvature (near a solution) the first correction is that
+            // re-solve after all ([`shifted`]): the model is then the Lagrangian's, and
+            // the projection, blind to the cost, repaired a one-step walk's friction rows
+            // (1.8e-5 → 3.8e-6) at a cost rise 25 times the step's predicted decrease, so
+            // the step was rejected and the region stayed at 1e-5. Warm-started from
+            // the same plan, 60 iterations ended at a cost of 0.17787 (scaled) with the
+            // region at 5e-4, against 0.17819 and 8e-6 with the projection.
             let mut base = trial;
             for k in 0..st.max_corrections {
-                let proj_point = if k == 0 {
+                let reoptimise = computed_curvature && k == 0;
+                let proj_point = if reoptimise {
+                    shifted(&cur, &base, d, &scale)
+                } else if k == 0 {
                     projection(&base, &cur.ev.jac)
                 } else {
                     let here = at(base.x.clone(), true);
@@ -470,14 +494,18 @@ pub fn solve<N: Nlp>(
                     let (qp2, map2) = build_qp(
                         nlp,
                         &proj_point,
-                        &[],
+                        if reoptimise { &blocks } else { &[] },
                         &eq,
                         &scale,
                         &lo,
                         &hi,
                         radius,
                         mu,
-                        SOC_REACH.min(reach),
+                        if reoptimise {
+                            reach
+                        } else {
+                            SOC_REACH.min(reach)
+                        },
                         soc_forced,
                     );
                     (qp2.solve_to(qp_tol), map2)
@@ -504,8 +532,9 @@ pub fn solve<N: Nlp>(
                     }
                     break;
                 }
+                let from = if reoptimise { &cur.x } else { &base.x };
                 let x2: Vec<f64> = (0..n)
-                    .map(|i| (base.x[i] + sol2.x[i]).clamp(lo[i], hi[i]))
+                    .map(|i| (from[i] + sol2.x[i]).clamp(lo[i], hi[i]))
                     .collect();
                 let t2 = at(x2, false);
                 let (before, after) = (penalty_sum(nlp, &base.gs), penalty_sum(nlp, &t2.gs));
@@ -668,25 +697,48 @@ pub fn solve<N: Nlp>(
             status = Status::Failed;
             break;
         }
-        if radius < 1e-10 || stalled > 30 {
-            // No step is accepted any more. Only a penalty at its ceiling makes that a
-            // verdict of infeasibility; below it, the method has failed to progress.
-            let infeasible = violation(nlp, &cur.gs) > st.feasibility_tol && mu >= st.max_penalty;
-            status = if infeasible {
-                Status::Infeasible
-            } else {
-                Status::Failed
-            };
-            break;
-        }
+        let stopped = radius < 1e-10 || stalled > 30;
         // At the penalty's ceiling the QP is a feasibility problem; when it finds no
-        // decrease of the violation at all, the linearisation has none to offer.
-        if mu >= st.max_penalty
+        // decrease of the violation at all, the linearisation may have none to offer.
+        let no_decrease = mu >= st.max_penalty
             && violation(nlp, &cur.gs) > st.feasibility_tol
-            && theta - slack < 1e-9 * (1.0 + theta)
-        {
-            status = Status::Infeasible;
-            break;
+            && theta - slack < 1e-9 * (1.0 + theta);
+        if stopped || no_decrease {
+            // No step is accepted any more, or none lowers the violation in the current
+            // region. That is a verdict of infeasibility only with the penalty at its
+            // ceiling and a certificate: the linearised rows cannot be met much better in
+            // a region of the initial size either. Without it the method has failed to
+            // progress: a one-step walk stalled with a closure row 8e-6 m off, the
+            // penalty at its ceiling and the region at 6e-5, where the feasibility QP in
+            // the initial region removed 90 % of the violation (the dense verifier found
+            // every family within its tolerance).
+            let infeasible = violation(nlp, &cur.gs) > st.feasibility_tol
+                && mu >= st.max_penalty
+                && linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
+                    let r = st.initial_radius;
+                    let none = vec![false; m];
+                    build_qp(
+                        nlp,
+                        &cur,
+                        &blocks,
+                        &eq,
+                        &scale,
+                        &lo,
+                        &hi,
+                        r,
+                        st.max_penalty,
+                        r,
+                        &none,
+                    )
+                });
+            if infeasible {
+                status = Status::Infeasible;
+                break;
+            }
+            if stopped {
+                status = Status::Failed;
+                break;
+            }
         }
     }
     if status != Status::Converged && violation(nlp, &cur.gs) > st.feasibility_tol {
@@ -762,6 +814,47 @@ fn steer_up(theta: f64, slack: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) 
         eprintln!("  steer: step leaves {slack:.3e} of {theta:.3e}, feasibility QP {best:.3e}");
     }
     reachable <= 1e-6 * (1.0 + theta) || theta - slack < STEER_FRACTION * reachable
+}
+
+/// Whether the rows, linearised in the QP that `feasibility` builds (at the penalty's
+/// ceiling, in a region of the initial size), cannot be met better than by
+/// [`INFEASIBLE_REDUCTION`] of their violation `theta`: at a stationary point of the
+/// violation the linearisation offers no decrease in any region.
+fn linearly_infeasible(theta: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) -> bool {
+    let (qp, map) = feasibility();
+    let sol = qp.solve();
+    if !matches!(
+        sol.status,
+        clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+    ) {
+        // No certificate either way.
+        return false;
+    }
+    let best = map.slack_sum(&sol.x);
+    if trace() {
+        eprintln!("  infeasibility check: violation {theta:.3e}, linearised best {best:.3e}");
+    }
+    theta - best < INFEASIBLE_REDUCTION * theta
+}
+
+/// See [`linearly_infeasible`].
+const INFEASIBLE_REDUCTION: f64 = 0.1;
+
+/// The step's QP data at `cur` with the rows' constants shifted so that their
+/// linearisation holds their values at the trial point `cur + d` (Nocedal & Wright
+/// §18.3): solved from `cur`, it gives the step the model would have taken had it known
+/// the rows' curvature along `d`, a second-order correction that re-optimises the model
+/// (see the corrections in [`solve`]).
+fn shifted(cur: &Point, trial: &Point, d: &[f64], scale: &[f64]) -> Point {
+    let mut gs = trial.gs.clone();
+    for &(r, c, v) in &cur.ev.jac {
+        gs[r] -= v * scale[r] * d[c];
+    }
+    Point {
+        x: cur.x.clone(),
+        ev: cur.ev.clone(),
+        gs,
+    }
 }
 
 /// The QP data whose solution is the smallest step from `p` onto the rows linearised

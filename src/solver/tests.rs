@@ -521,3 +521,235 @@ fn step_qps_are_solved_tightly_only_near_a_solution() {
     assert_eq!(qp_tolerance(0.0, 0.0, 1.0), qp::TIGHT_TOL);
     assert_eq!(qp_tolerance(f64::NAN, f64::NAN, 1.0), qp::TIGHT_TOL);
 }
+
+/// A point of `nlp` as the solver holds it (rows scaled by their units).
+fn point_of<N: Nlp>(nlp: &N, x: &[f64]) -> Point {
+    let ev = nlp.eval(x, true);
+    let gs = (0..nlp.m()).map(|i| ev.g[i] / nlp.row_scale(i)).collect();
+    Point {
+        x: x.to_vec(),
+        ev,
+        gs,
+    }
+}
+
+fn certifies_infeasibility<N: Nlp>(nlp: &N, x: &[f64]) -> bool {
+    let m = nlp.m();
+    let eq: Vec<bool> = (0..m).map(|i| nlp.is_equality(i)).collect();
+    let scale: Vec<f64> = (0..m).map(|i| 1.0 / nlp.row_scale(i)).collect();
+    let st = Settings::default();
+    let p = point_of(nlp, x);
+    linearly_infeasible(penalty_sum(nlp, &p.gs), || {
+        let r = st.initial_radius;
+        build_qp(
+            nlp,
+            &p,
+            &[],
+            &eq,
+            &scale,
+            nlp.lower(),
+            nlp.upper(),
+            r,
+            st.max_penalty,
+            r,
+            &vec![false; m],
+        )
+    })
+}
+
+#[test]
+fn infeasibility_needs_a_linearisation_that_cannot_do_better() {
+    // At the violation's minimum of x² ≤ −1 no step lowers it, in any region.
+    assert!(certifies_infeasibility(&Impossible, &[0.0, 3.0]));
+    // HS71 from its usual start breaks its equality by 12 (and its inequality holds);
+    // the linearised rows can be met within the initial region, so a solver stuck
+    // there has failed, not found the problem infeasible.
+    let hs = Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    };
+    assert!(violation(&hs, &point_of(&hs, &[1.0, 5.0, 5.0, 1.0]).gs) > 1.0);
+    assert!(!certifies_infeasibility(&hs, &[1.0, 5.0, 5.0, 1.0]));
+    // The same for a violation as small as the one a stalled one-step walk was left
+    // with (8e-6 on a closure row).
+    let x = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29 + 1e-6];
+    let v = violation(&hs, &point_of(&hs, &x).gs);
+    assert!(v > 1e-6 && v < 1e-4, "{v}");
+    assert!(!certifies_infeasibility(&hs, &x));
+}
+
+/// `min 100 |x − (2, 2)|²` on the unit circle: a stiff cost beside a curved row, whose
+/// curvature (the cost's too) only the computed blocks carry.
+struct StiffCircle;
+
+impl Nlp for StiffCircle {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1)]
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: 100.0 * ((x[0] - 2.0).powi(2) + (x[1] - 2.0).powi(2)),
+            grad: vec![200.0 * (x[0] - 2.0), 200.0 * (x[1] - 2.0)],
+            g: vec![x[0] * x[0] + x[1] * x[1] - 1.0],
+            jac: vec![(0, 0, 2.0 * x[0]), (0, 1, 2.0 * x[1])],
+            // The cost's curvature only in the computed blocks.
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let d = 200.0 + 2.0 * w[0];
+        Some(vec![vec![d, 0.0, 0.0, d]])
+    }
+}
+
+#[test]
+fn computed_curvature_starts_from_the_cost_curvature() {
+    // A warm start just off the optimum: the first model must already hold the cost's
+    // curvature. With the blocks' initial 1e-3 × identity it has none, and the first
+    // steps are the region's, not Newton's.
+    let a = std::f64::consts::FRAC_PI_4 + 1e-3;
+    let x0 = [a.cos(), a.sin()];
+    let st = Settings {
+        max_iterations: 50,
+        curvature_window: Some(0),
+        ..Default::default()
+    };
+    let r = solve(&StiffCircle, &x0, &st, |_| true);
+    assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    assert!(
+        (r.x[0] - s).abs() < 1e-6 && (r.x[1] - s).abs() < 1e-6,
+        "{:?}",
+        r.x
+    );
+    // 7 iterations; 11 from the identity (rejected steps until the region fits).
+    assert!(r.iterations < 10, "{} iterations", r.iterations);
+}
+
+/// `min 0.1 (x − 5)² − 10 y + (z − 1)²` s.t. `y ≤ 0` and `x + y + z² = 1`, with the
+/// Lagrangian's curvature computed (one block, the cost's only there). A step along z
+/// leaves the equality by `d_z²`; repairing it through y moves y off its active bound,
+/// which costs 10 per unit, through x almost nothing.
+struct ActiveRepair;
+
+impl Nlp for ActiveRepair {
+    fn n(&self) -> usize {
+        3
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 3]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 3]
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        row == 1
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1, 2], 0..2)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y, z) = (v[0], v[1], v[2]);
+        NlpEval {
+            f: 0.1 * (x - 5.0).powi(2) - 10.0 * y + (z - 1.0).powi(2),
+            grad: vec![0.2 * (x - 5.0), -10.0, 2.0 * (z - 1.0)],
+            g: vec![y, x + y + z * z - 1.0],
+            jac: vec![(0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 2.0 * z)],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let mut h = vec![0.0; 9];
+        h[0] = 0.2;
+        h[8] = 2.0 + 2.0 * w[1];
+        Some(vec![h])
+    }
+}
+
+#[test]
+fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
+    // From (0.75, 0, 0.5), on both rows, the step (its QP's, in a region of 0.05) moves
+    // z by 0.05 and x back by as much, and leaves the equality by 2.5e-3. The
+    // projection, shortest, takes a third of the repair from y and so pays 10 per unit
+    // of it: the cost rises by about twice the step's predicted decrease. The re-solved
+    // step keeps y on its bound, as the model does, and the cost still falls.
+    let nlp = ActiveRepair;
+    let xc = [0.75, 0.0, 0.5];
+    let mut cur = point_of(&nlp, &xc);
+    let mut block = BlockBfgs::new(vec![0, 1, 2], 0.0);
+    block.set_semidefinite_part(&nlp.lagrangian_hessians(&xc, &[0.0, 0.0]).unwrap()[0]);
+    cur.ev.hess.clear();
+    let blocks = vec![(block, 0..2)];
+    let (eq, scale, forced) = (vec![false, true], vec![1.0, 1.0], vec![false, false]);
+    let solve_at = |from: &Point, blocks: &[(BlockBfgs, Range<usize>)]| {
+        let (qp, _) = build_qp(
+            &nlp,
+            from,
+            blocks,
+            &eq,
+            &scale,
+            nlp.lower(),
+            nlp.upper(),
+            0.05,
+            1e3,
+            0.05,
+            &forced,
+        );
+        let sol = qp.solve();
+        assert!(matches!(sol.status, clarabel::solver::SolverStatus::Solved));
+        let x: Vec<f64> = (0..3).map(|i| from.x[i] + sol.x[i]).collect();
+        (sol.x[..3].to_vec(), point_of(&nlp, &x))
+    };
+    let (d, trial) = solve_at(&cur, &blocks);
+    assert!(
+        (d[2] - 0.05).abs() < 1e-6 && d[1].abs() < 1e-6,
+        "step {d:?}"
+    );
+    assert!(
+        (trial.gs[1] - 2.5e-3).abs() < 1e-5,
+        "row {:.3e}",
+        trial.gs[1]
+    );
+    let (_, projected) = solve_at(&projection(&trial, &cur.ev.jac), &[]);
+    let (_, reoptimised) = solve_at(&shifted(&cur, &trial, &d, &scale), &blocks);
+    for p in [&projected, &reoptimised] {
+        assert!(p.gs[1].abs() < 0.1 * trial.gs[1], "left {:.2e}", p.gs[1]);
+        assert!(p.gs[0] < 1e-9, "bound row {:.2e}", p.gs[0]);
+    }
+    assert!(
+        projected.ev.f > cur.ev.f,
+        "projected {} from {}",
+        projected.ev.f,
+        cur.ev.f
+    );
+    assert!(
+        reoptimised.ev.f < cur.ev.f,
+        "re-optimised {} from {}",
+        reoptimised.ev.f,
+        cur.ev.f
+    );
+}
