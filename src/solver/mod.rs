@@ -265,6 +265,8 @@ pub fn solve<N: Nlp>(
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
+    // The last infeasibility certificate's point and verdict (see `linearly_infeasible`).
+    let mut certified: Option<(Vec<f64>, bool)> = None;
     if st.curvature_window == Some(0) && !learn_cost {
         // Computed from the start (a warm start's refinement): the first model is the
         // cost's own curvature, since no multipliers are known yet. With the blocks'
@@ -712,24 +714,31 @@ pub fn solve<N: Nlp>(
             // penalty at its ceiling and the region at 6e-5, where the feasibility QP in
             // the initial region removed 90 % of the violation (the dense verifier found
             // every family within its tolerance).
-            let infeasible = violation(nlp, &cur.gs) > st.feasibility_tol
-                && mu >= st.max_penalty
-                && linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
-                    let r = st.initial_radius;
-                    let none = vec![false; m];
-                    build_qp(
-                        nlp,
-                        &cur,
-                        &blocks,
-                        &eq,
-                        &scale,
-                        &lo,
-                        &hi,
-                        r,
-                        st.max_penalty,
-                        r,
-                        &none,
-                    )
+            let check = violation(nlp, &cur.gs) > st.feasibility_tol && mu >= st.max_penalty;
+            // One certificate per point: at the ceiling without one, the rejected steps
+            // that follow share it (a full-region QP, walk's largest).
+            let known = certified.as_ref().filter(|(x, _)| *x == cur.x).map(|c| c.1);
+            let infeasible = check
+                && known.unwrap_or_else(|| {
+                    let verdict = linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
+                        let r = st.initial_radius;
+                        let none = vec![false; m];
+                        build_qp(
+                            nlp,
+                            &cur,
+                            &blocks,
+                            &eq,
+                            &scale,
+                            &lo,
+                            &hi,
+                            r,
+                            st.max_penalty,
+                            r,
+                            &none,
+                        )
+                    });
+                    certified = Some((cur.x.clone(), verdict));
+                    verdict
                 });
             if infeasible {
                 status = Status::Infeasible;
