@@ -654,25 +654,28 @@ pub fn solve<N: Nlp>(
             // robust retry).
             mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
         }
+        // The QP at the penalty's ceiling: a feasibility problem, for the steering rule
+        // and the infeasibility certificate.
+        let feasibility_qp = |radius: f64, reach: f64, forced: &[bool]| {
+            build_qp(
+                nlp,
+                &cur,
+                &blocks,
+                &eq,
+                &scale,
+                &lo,
+                &hi,
+                radius,
+                st.max_penalty,
+                reach,
+                forced,
+            )
+        };
         if cur_viol > st.feasibility_tol
             && slack > st.feasibility_tol
             && slack > 0.5 * theta
             && mu < st.max_penalty
-            && steer_up(theta, slack, || {
-                build_qp(
-                    nlp,
-                    &cur,
-                    &blocks,
-                    &eq,
-                    &scale,
-                    &lo,
-                    &hi,
-                    radius,
-                    st.max_penalty,
-                    reach,
-                    &forced,
-                )
-            })
+            && steer_up(theta, slack, || feasibility_qp(radius, reach, &forced))
         {
             let raised = (10.0 * mu).min(st.max_penalty);
             // A stronger penalty changes the model, so the region may grow again; at the
@@ -720,22 +723,9 @@ pub fn solve<N: Nlp>(
             let known = certified.as_ref().filter(|(x, _)| *x == cur.x).map(|c| c.1);
             let infeasible = check
                 && known.unwrap_or_else(|| {
+                    let r = st.initial_radius;
                     let verdict = linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
-                        let r = st.initial_radius;
-                        let none = vec![false; m];
-                        build_qp(
-                            nlp,
-                            &cur,
-                            &blocks,
-                            &eq,
-                            &scale,
-                            &lo,
-                            &hi,
-                            r,
-                            st.max_penalty,
-                            r,
-                            &none,
-                        )
+                        feasibility_qp(r, r, &vec![false; m])
                     });
                     certified = Some((cur.x.clone(), verdict));
                     verdict
