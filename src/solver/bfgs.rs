@@ -11,6 +11,10 @@ pub struct BlockBfgs {
     pub vars: Vec<usize>,
     /// Row-major `vars.len()²`.
     pub b: Vec<f64>,
+    /// The computed matrix `b` was made from, before clipping (tracing only).
+    pub raw: Option<Vec<f64>>,
+    /// Rows whose `½ σᵣ (aᵣ·d + cᵣ)²` is inside `b` (see `augment`), with their σᵣ.
+    pub augmented: Vec<(usize, f64)>,
     initialised: bool,
 }
 
@@ -24,6 +28,8 @@ impl BlockBfgs {
         BlockBfgs {
             vars,
             b,
+            raw: None,
+            augmented: Vec::new(),
             initialised: false,
         }
     }
@@ -48,7 +54,34 @@ impl BlockBfgs {
                 self.b[i * n + j] = 0.5 * (b[(i, j)] + b[(j, i)]);
             }
         }
+        self.raw = Some(h.to_vec());
         self.initialised = true;
+    }
+
+    /// Takes a computed block over new `vars` (the locals, then columns its augmented
+    /// rows touch): its semidefinite part.
+    pub fn set_augmented(&mut self, a: super::augment::Augmented) {
+        let n = a.vars.len();
+        self.vars = a.vars;
+        self.b = vec![0.0; n * n];
+        self.augmented = a.rows;
+        self.set_semidefinite_part(&a.matrix);
+    }
+
+    /// `sᵀBs` and, when the block was computed, `sᵀHs` with the unclipped matrix, for
+    /// a step `s` over the whole variable vector.
+    pub fn curvature_along(&self, d: &[f64]) -> (f64, Option<f64>) {
+        let n = self.vars.len();
+        let form = |m: &[f64]| {
+            let mut q = 0.0;
+            for i in 0..n {
+                for j in 0..n {
+                    q += d[self.vars[i]] * m[i * n + j] * d[self.vars[j]];
+                }
+            }
+            q
+        };
+        (form(&self.b), self.raw.as_deref().map(form))
     }
 
     /// The update for the block's step `s` and gradient change `y` (both over `vars`).

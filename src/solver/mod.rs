@@ -28,6 +28,7 @@
 //! a point that is otherwise settled, the point's least-squares multipliers under the
 //! complementarity caps are tried (`kkt`).
 
+mod augment;
 pub mod bfgs;
 mod kkt;
 pub mod qp;
@@ -130,6 +131,9 @@ pub struct Settings {
     /// blocks from BFGS to the NLP's computed curvature (0: computed from the first
     /// accepted step; None: BFGS throughout; see [`CURVATURE_WINDOW`]).
     pub curvature_window: Option<usize>,
+    /// Whether computed blocks are convexified along their held rows' normals before
+    /// clipping (see `augment`).
+    pub augment_curvature: bool,
 }
 
 impl Default for Settings {
@@ -146,6 +150,7 @@ impl Default for Settings {
             max_penalty: 1e9,
             max_corrections: 3,
             curvature_window: None,
+            augment_curvature: true,
         }
     }
 }
@@ -245,6 +250,8 @@ pub fn solve<N: Nlp>(
         .into_iter()
         .map(|(vars, rows)| (BlockBfgs::new(vars, 1e-3), rows))
         .collect();
+    // The blocks' own locals (an augmented block grows beyond them).
+    let locals: Vec<Vec<usize>> = blocks.iter().map(|(b, _)| b.vars.clone()).collect();
     let learn_cost = !nlp.has_cost_hessian();
     let mut radius = st.initial_radius;
     let mut mu = st.initial_penalty;
@@ -273,9 +280,8 @@ pub fn solve<N: Nlp>(
         // initial 1e-3 × identity, the first step from a walk plan whose rows held to
         // 8e-6 broke them by 0.6.
         if let Some(hs) = nlp.lagrangian_hessians(&cur.x, &vec![0.0; m]) {
-            for ((bf, _), h) in blocks.iter_mut().zip(&hs) {
-                bf.set_semidefinite_part(h);
-            }
+            let held = held_rows(&cur, &eq, &scale);
+            set_computed(&mut blocks, &hs, &locals, st.augment_curvature.then_some(&held));
             cur.ev.hess.clear();
             computed_curvature = true;
         }
@@ -361,7 +367,7 @@ pub fn solve<N: Nlp>(
             .map(|&r| lam[r].abs())
             .filter(|l| *l < 0.99 * mu)
             .fold(0.0f64, f64::max);
-        let pred = model_cost_reduction(&cur, &qp, &sol.x, n);
+        let pred = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
         // The KKT measures of the scaled NLP at the current point.
         let bounds = kkt::bound_multipliers(nlp, &cur, &qp, &sol, &lo, &hi, radius);
         let (mut stationarity, mut complementarity) =
@@ -401,6 +407,15 @@ pub fn solve<N: Nlp>(
         // Loosened at most tenfold per iteration: late on walk the stationarity jumped
         // between 5e-4 and 9e-2 from one iteration to the next.
         let next_qp_tol = qp_tolerance(stationarity.max(viol), pred, model_size).min(10.0 * qp_tol);
+        if trace() && computed_curvature {
+            let (mut model, mut raw) = (0.0, 0.0);
+            for (b, _) in &blocks {
+                let (m, r) = b.curvature_along(d);
+                model += m;
+                raw += r.unwrap_or(m);
+            }
+            eprintln!("  curvature along d: model {model:.3e} unclipped {raw:.3e}");
+        }
         if trace() {
             eprintln!("it {it} viol {viol:.2e} pred {pred:.2e} step {step:.2e} stat {stationarity:.2e} compl {complementarity:.2e} f {} mu {mu:.1e} radius {radius:.1e} qp tol {qp_tol:.0e}", cur.ev.f);
         }
@@ -416,7 +431,7 @@ pub fn solve<N: Nlp>(
             break;
         }
         let theta = filter_violation(penalty_sum(nlp, &cur.gs));
-        let dq = model_cost_reduction(&cur, &qp, &sol.x, n);
+        let dq = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
         let slack = map.slack_sum(&sol.x);
         // Filter switching rule (Fletcher, Leyffer & Toint): a step that promises a cost
         // decrease large against the violation is judged on the cost (f-type); otherwise
@@ -620,9 +635,8 @@ pub fn solve<N: Nlp>(
             }
             match exact {
                 Some(hs) => {
-                    for ((bf, _), h) in blocks.iter_mut().zip(&hs) {
-                        bf.set_semidefinite_part(h);
-                    }
+                    let held = held_rows(&next, &eq, &scale);
+                    set_computed(&mut blocks, &hs, &locals, st.augment_curvature.then_some(&held));
                     // The blocks carry the cost's model now: clipping each block's sum,
                     // not the constraints' part alone, keeps the cost's curvature
                     // where it offsets the constraints' negative curvature.
@@ -1091,6 +1105,13 @@ fn build_qp<N: Nlp>(
         ..Default::default()
     };
     qp.q[..n].copy_from_slice(&cur.ev.grad);
+    // The blocks' augmentation ½ σᵣ (aᵣ·d + cᵣ)²: its quadratic part is in the blocks.
+    let sigma = augmentation_weights(blocks, m);
+    for &(r, c, v) in &cur.ev.jac {
+        if sigma[r] != 0.0 {
+            qp.q[c] += sigma[r] * cur.gs[r] * v * scale[r];
+        }
+    }
     for k in n..nv {
         qp.q[k] = mu;
     }
@@ -1245,7 +1266,16 @@ fn add_to_filter(filter: &mut Vec<(f64, f64)>, entry: (f64, f64)) {
 }
 
 /// `−(∇fᵀd + ½ dᵀBd)`: the cost decrease the QP's model predicts for the step `x[..n]`.
-fn model_cost_reduction(cur: &Point, qp: &Qp, x: &[f64], n: usize) -> f64 {
+/// The blocks' augmentation (`½ σᵣ (aᵣ·d + cᵣ)²`, zero where the rows hold) is not part
+/// of the cost's model and is left out.
+fn model_cost_reduction(
+    cur: &Point,
+    qp: &Qp,
+    x: &[f64],
+    n: usize,
+    blocks: &[(BlockBfgs, Range<usize>)],
+    scale: &[f64],
+) -> f64 {
     let mut quad = 0.0;
     for &(i, j, v) in &qp.p {
         if i < n && j < n {
@@ -1254,7 +1284,63 @@ fn model_cost_reduction(cur: &Point, qp: &Qp, x: &[f64], n: usize) -> f64 {
         }
     }
     let lin: f64 = (0..n).map(|k| cur.ev.grad[k] * x[k]).sum();
-    -(lin + quad)
+    let sigma = augmentation_weights(blocks, cur.gs.len());
+    let mut ad = vec![0.0; sigma.len()];
+    for &(r, c, v) in &cur.ev.jac {
+        if sigma[r] != 0.0 {
+            ad[r] += v * scale[r] * x[c];
+        }
+    }
+    let augmentation: f64 = sigma.iter().zip(&ad).map(|(s, a)| 0.5 * s * a * a).sum();
+    -(lin + quad) + augmentation
+}
+
+/// Sets each block from its computed curvature `hs` (over its `locals`), augmented
+/// along the `held` rows' normals when given.
+fn set_computed(
+    blocks: &mut [(BlockBfgs, Range<usize>)],
+    hs: &[Vec<f64>],
+    locals: &[Vec<usize>],
+    held: Option<&Vec<Vec<(usize, f64)>>>,
+) {
+    for (((bf, rows), h), loc) in blocks.iter_mut().zip(hs).zip(locals) {
+        match held {
+            Some(held) => {
+                let normals: Vec<(usize, Vec<(usize, f64)>)> = rows
+                    .clone()
+                    .filter(|&r| !held[r].is_empty())
+                    .map(|r| (r, held[r].clone()))
+                    .collect();
+                bf.set_augmented(augment::augment(loc, h, &normals));
+            }
+            None => bf.set_semidefinite_part(h),
+        }
+    }
+}
+
+/// Per row, the σᵣ of the blocks' augmentation (0 for rows outside it).
+fn augmentation_weights(blocks: &[(BlockBfgs, Range<usize>)], m: usize) -> Vec<f64> {
+    let mut sigma = vec![0.0; m];
+    for (b, _) in blocks {
+        for &(r, s) in &b.augmented {
+            sigma[r] += s;
+        }
+    }
+    sigma
+}
+
+/// The scaled sparse gradients of the rows every step holds: the equalities. Other rows
+/// are empty. (With the inequalities the last QP held active as well, `½ σᵣ (aᵣ·d + cᵣ)²`
+/// pinned them to their bounds, the QP broke other rows to keep them there, and on `step`
+/// the region collapsed within 20 iterations of the switch.)
+fn held_rows(p: &Point, eq: &[bool], scale: &[f64]) -> Vec<Vec<(usize, f64)>> {
+    let mut rows = vec![Vec::new(); eq.len()];
+    for &(r, c, v) in &p.ev.jac {
+        if eq[r] {
+            rows[r].push((c, v * scale[r]));
+        }
+    }
+    rows
 }
 
 /// Where a trial step's model failed: the cost's change against its quadratic model

@@ -753,3 +753,71 @@ fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
         cur.ev.f
     );
 }
+
+/// `min x² + y² − 4xy` on `x = 1`: the Lagrangian's curvature is indefinite (−2 along
+/// (1, 1)), the reduced one (along y, the row's null space) is 2, and the minimum is
+/// y = 2. Clipping the block's negative eigenvalue makes the model's curvature along y
+/// 3, so the steps fall short by a third each time; moved onto the row's normal first,
+/// the negative curvature costs the null space nothing.
+struct TiltedSaddle;
+
+impl Nlp for TiltedSaddle {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y) = (v[0], v[1]);
+        NlpEval {
+            f: x * x + y * y - 4.0 * x * y,
+            grad: vec![2.0 * x - 4.0 * y, 2.0 * y - 4.0 * x],
+            g: vec![x - 1.0],
+            jac: vec![(0, 0, 1.0)],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
+        Some(vec![vec![2.0, -4.0, -4.0, 2.0]])
+    }
+}
+
+#[test]
+fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
+    let solve_with = |augment_curvature: bool| {
+        let st = Settings {
+            max_iterations: 100,
+            curvature_window: Some(0),
+            initial_radius: 5.0,
+            augment_curvature,
+            ..Default::default()
+        };
+        let r = solve(&TiltedSaddle, &[1.0, 0.0], &st, |_| true);
+        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+        // Stationarity 1e-6 relative to 1 + |f| = 4 lets y be off by 2e-6.
+        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
+        assert!(off < 3e-6, "{augment_curvature}: {:?} after {}", r.x, r.iterations);
+        r.iterations
+    };
+    let (augmented, clipped) = (solve_with(true), solve_with(false));
+    // Newton's step lands on the minimum; the clipped model converges linearly (rate ⅓):
+    // 2 iterations against 14.
+    assert!(augmented <= 3, "{augmented} iterations augmented");
+    assert!(clipped >= 3 * augmented, "{clipped} clipped against {augmented}");
+}
