@@ -154,6 +154,59 @@ fn exact_ends(interval: usize) -> &'static [End] {
     }
 }
 
+/// Where an interval's equalities are expanded. At the centre by default (the paper's
+/// rows). On a phase's first interval when a body arrives at its start, at that start,
+/// and on its last interval when a body leaves at its end, at that end: there the
+/// coefficients `c₀, c₁, c₂` of every stance's residual, with the joints continuous to
+/// second order across the boundary, are the arriving (leaving) body's pose, velocity
+/// and acceleration on its target, so the boundary's own rows for that body go. Beside
+/// centre rows they were nearly dependent: on `step` the six smallest singular values
+/// of the equality Jacobian (3.4e-3 to 2.6e-2, against 4.1e4 at the top) were each a
+/// boundary pose row against the adjacent interval's closure rows, the last violation
+/// the solver left (8e-6 m) was on one of them, and the interval carried seven rows
+/// per direction for five new coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Anchor {
+    Centre,
+    Start,
+    End,
+}
+
+fn anchor(sc: &Scenario, phase: usize, interval: usize) -> Anchor {
+    if sc.planner.transcription != Transcription::Taylor {
+        return Anchor::Centre;
+    }
+    let here = &sc.phases[phase];
+    let arrives = phase > 0
+        && interval == 0
+        && here
+            .stances
+            .iter()
+            .any(|s| sc.phases[phase - 1].stance_of(s.body).is_none());
+    let leaves = phase + 1 < sc.phases.len()
+        && interval + 1 == here.intervals
+        && here
+            .stances
+            .iter()
+            .any(|s| sc.phases[phase + 1].stance_of(s.body).is_none());
+    match (arrives, leaves) {
+        (true, false) => Anchor::Start,
+        (false, true) => Anchor::End,
+        // A one-interval phase with both: its centre rows and the boundary rows.
+        _ => Anchor::Centre,
+    }
+}
+
+/// Whether boundary `k`'s rows for a body arriving in phase `k` (leaving after phase
+/// `k − 1`) are implied by the adjacent interval's anchored equalities.
+fn arrival_implied(sc: &Scenario, k: usize) -> bool {
+    anchor(sc, k, 0) == Anchor::Start
+}
+
+fn leave_implied(sc: &Scenario, k: usize) -> bool {
+    anchor(sc, k - 1, sc.phases[k - 1].intervals - 1) == Anchor::End
+}
+
 /// Runs `$body` with `const $n: usize = taylor_order + 5`: series long enough that the
 /// accelerations, two derivatives down, are still exact to order K + 2 (the remainder
 /// estimate reads orders K + 1 and K + 2).
@@ -316,7 +369,18 @@ impl Problem {
                         if *eq != pass_eq {
                             continue;
                         }
-                        let suffixes = row_labels(*eq, i);
+                        let mut suffixes = row_labels(*eq, i);
+                        if *eq {
+                            match anchor(&sc, k, i) {
+                                Anchor::Centre => {}
+                                Anchor::Start => {
+                                    suffixes.iter_mut().for_each(|r| *r += " at the start")
+                                }
+                                Anchor::End => {
+                                    suffixes.iter_mut().for_each(|r| *r += " at the end")
+                                }
+                            }
+                        }
                         for l in labels {
                             if taylor && !*eq {
                                 let var = map.len() + aux_rows.len();
@@ -725,8 +789,24 @@ impl Problem {
                             remainder_rows(g, half, st.taylor_order, out);
                             debug_assert_eq!(out.len() - first, per);
                         }
+                        let (anchored, width) = match anchor(sc, phase, interval) {
+                            Anchor::Centre => (None, half),
+                            Anchor::Start => (Some(s0), s1 - s0),
+                            Anchor::End => (Some(s1), s1 - s0),
+                        };
+                        if let Some(s_at) = anchored {
+                            // The series at the interval's end, over the whole interval.
+                            let at_end = At {
+                                phase,
+                                interval,
+                                s0: s_at,
+                                half: width,
+                            };
+                            m.long.eval(sc, &self.map, at_end, get);
+                            fams.functions(sc, at_end, &m.long, &mut m.ineq_long, &mut m.eq_long);
+                        }
                         for h in &m.eq_long {
-                            equality_rows(h, half, st.equality_order, out);
+                            equality_rows(h, width, st.equality_order, out);
                         }
                     }
                     Transcription::Grid => {
@@ -831,13 +911,13 @@ impl Problem {
         }
         let (before, after) = (&sc.phases[k - 1], &sc.phases[k]);
         for s in &after.stances {
-            if before.stance_of(s.body).is_none() {
+            if before.stance_of(s.body).is_none() && !arrival_implied(sc, k) {
                 let f = frame_derivatives(sc, &m.short, s.body);
                 push_frame_rows(&f, &s.target, out);
             }
         }
         for s in &before.stances {
-            if after.stance_of(s.body).is_none() {
+            if after.stance_of(s.body).is_none() && !leave_implied(sc, k) {
                 let f = frame_derivatives(sc, &m.other, s.body);
                 push_frame_rows(&f, &s.target, out);
             }
@@ -913,7 +993,7 @@ fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {
         }
     };
     for s in &after.stances {
-        if before.stance_of(s.body).is_none() {
+        if before.stance_of(s.body).is_none() && !arrival_implied(sc, k) {
             frame_rows(
                 &m.contacts[s.body].name,
                 &format!("arrives at the end of phase {}", k - 1),
@@ -922,7 +1002,7 @@ fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {
         }
     }
     for s in &before.stances {
-        if after.stance_of(s.body).is_none() {
+        if after.stance_of(s.body).is_none() && !leave_implied(sc, k) {
             frame_rows(
                 &m.contacts[s.body].name,
                 &format!("leaves at the start of phase {k}"),

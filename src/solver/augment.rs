@@ -145,12 +145,12 @@ mod tests {
         let a = augment(&[0, 1], &h, &[(0, vec![(1, 1.0), (9, 1.0)])]);
         assert_eq!(a.vars, vec![0, 1, 9]);
         assert_eq!(a.matrix.len(), 9);
-        // The normal's outer product reaches the outside column: σ/2 = σᵣ on (1, 9) and
-        // (9, 9), since |a|² = 2.
+        // The normal's outer product reaches the outside column: σ/2 = σᵣ at (1, 9)
+        // (entry 5 of the 3 × 3 row-major block) and (9, 9) (entry 8), since |a|² = 2.
         let (_, w) = a.rows[0];
         assert!(w > 0.0);
-        assert!((a.matrix[1 * 3 + 2] - w).abs() < 1e-12);
-        assert!((a.matrix[2 * 3 + 2] - w).abs() < 1e-12);
+        assert!((a.matrix[5] - w).abs() < 1e-12);
+        assert!((a.matrix[8] - w).abs() < 1e-12);
     }
 
     #[test]

@@ -281,7 +281,12 @@ pub fn solve<N: Nlp>(
         // 8e-6 broke them by 0.6.
         if let Some(hs) = nlp.lagrangian_hessians(&cur.x, &vec![0.0; m]) {
             let held = held_rows(&cur, &eq, &scale);
-            set_computed(&mut blocks, &hs, &locals, st.augment_curvature.then_some(&held));
+            set_computed(
+                &mut blocks,
+                &hs,
+                &locals,
+                st.augment_curvature.then_some(&held),
+            );
             cur.ev.hess.clear();
             computed_curvature = true;
         }
@@ -636,7 +641,12 @@ pub fn solve<N: Nlp>(
             match exact {
                 Some(hs) => {
                     let held = held_rows(&next, &eq, &scale);
-                    set_computed(&mut blocks, &hs, &locals, st.augment_curvature.then_some(&held));
+                    set_computed(
+                        &mut blocks,
+                        &hs,
+                        &locals,
+                        st.augment_curvature.then_some(&held),
+                    );
                     // The blocks carry the cost's model now: clipping each block's sum,
                     // not the constraints' part alone, keeps the cost's curvature
                     // where it offsets the constraints' negative curvature.

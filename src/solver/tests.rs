@@ -812,12 +812,20 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
         assert_eq!(r.status, Status::Converged, "{:?}", r.x);
         // Stationarity 1e-6 relative to 1 + |f| = 4 lets y be off by 2e-6.
         let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
-        assert!(off < 3e-6, "{augment_curvature}: {:?} after {}", r.x, r.iterations);
+        assert!(
+            off < 3e-6,
+            "{augment_curvature}: {:?} after {}",
+            r.x,
+            r.iterations
+        );
         r.iterations
     };
     let (augmented, clipped) = (solve_with(true), solve_with(false));
     // Newton's step lands on the minimum; the clipped model converges linearly (rate ⅓):
     // 2 iterations against 14.
     assert!(augmented <= 3, "{augmented} iterations augmented");
-    assert!(clipped >= 3 * augmented, "{clipped} clipped against {augmented}");
+    assert!(
+        clipped >= 3 * augmented,
+        "{clipped} clipped against {augmented}"
+    );
 }

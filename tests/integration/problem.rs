@@ -695,7 +695,7 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
     let p = random_p(&pb, 12);
     let ev = pb.evaluate(&pb.variables(&p), false);
     let neq = pb.sc.planner.equality_order;
-    let mut checked = 0;
+    let (mut checked, mut anchored) = (0, 0);
     for b in &pb.blocks {
         let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
             continue;
@@ -707,7 +707,17 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
         let per = neq + 1;
         assert_eq!(eq_rows.len() % per, 0);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
-        let (c, w) = (0.5 * (s0 + s1), 0.5 * (s1 - s0));
+        // Centred, or at the end where a body arrives or leaves (over the whole width).
+        let label = &pb.rows[eq_rows[0]].label;
+        let (c, w) = if label.ends_with("at the start") {
+            anchored += 1;
+            (s0, s1 - s0)
+        } else if label.ends_with("at the end") {
+            anchored += 1;
+            (s1, s1 - s0)
+        } else {
+            (0.5 * (s0 + s1), 0.5 * (s1 - s0))
+        };
         let h = 1e-3 * w;
         let value = |s: f64| at_instant(&pb, &p, phase, interval, s).1;
         let (m, z, pl) = (value(c - h), value(c), value(c + h));
@@ -732,6 +742,8 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
         }
     }
     assert!(checked > 50, "{checked}");
+    // Walk: a foot arrives or leaves at each of its 8 inner boundaries.
+    assert_eq!(anchored, 8);
 }
 
 #[test]
@@ -926,4 +938,41 @@ fn block_hessians_carry_the_whole_curvature() {
         "Gauss-Newton off by only {gn_off:e}"
     );
     assert!(pb.cost_blocks_match_intervals());
+}
+
+#[test]
+fn boundary_rows_do_not_repeat_the_closure_rows_beside_them() {
+    // Where a foot arrives or leaves, the adjacent interval's closure rows are expanded
+    // at that boundary, and they with the joints' continuity imply the foot's pose,
+    // velocity and acceleration there: the boundary has no rows of its own for it.
+    // Beside centred closure rows those rows were nearly dependent: at walk's posture
+    // guess the scaled equality Jacobian's smallest singular value was 6.5e-7 of its
+    // largest (3.2e-3); with the anchored rows it is 1.9e-5 (4.4e-2).
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    assert!(pb
+        .rows
+        .iter()
+        .all(|r| !r.label.contains("arrives") && !r.label.contains("leaves")));
+    let p = pb.initial_guess(multicontact::problem::init::Init::Posture);
+    let ev = pb.evaluate(&pb.variables(&p), true);
+    let eq: Vec<usize> = (0..pb.rows.len())
+        .filter(|&i| pb.rows[i].equality)
+        .collect();
+    let mut pos = vec![usize::MAX; pb.rows.len()];
+    for (k, &i) in eq.iter().enumerate() {
+        pos[i] = k;
+    }
+    let mut j = nalgebra::DMatrix::<f64>::zeros(eq.len(), pb.n_params());
+    for &(r, c, v) in &ev.jacobian {
+        if pos[r] != usize::MAX {
+            j[(pos[r], c)] += v / pb.rows[r].scale;
+        }
+    }
+    let s = j.singular_values();
+    let ratio = s.min() / s.max();
+    assert!(
+        ratio > 1e-5,
+        "smallest singular value {:.2e} of the largest",
+        ratio
+    );
 }
