@@ -157,9 +157,12 @@ fn exact_ends(interval: usize) -> &'static [End] {
 /// Where an interval's equalities are expanded. At the centre by default (the paper's
 /// rows). On a phase's first interval when a body arrives at its start, at that start,
 /// and on its last interval when a body leaves at its end, at that end: there the
-/// coefficients `c₀, c₁, c₂` of every stance's residual, with the joints continuous to
-/// second order across the boundary, are the arriving (leaving) body's pose, velocity
-/// and acceleration on its target, so the boundary's own rows for that body go. Beside
+/// coefficients `c₀, c₁, c₂` of the stances' residuals put every stance of the phase on
+/// its target at rest. A body staying in stance across the boundary makes the two
+/// phases' computed bases agree there (exactly when it is the other phase's only
+/// stance, as on walk and cartwheel; to the closure band otherwise, as on climb), and
+/// the joints are continuous to second order, so the arriving (leaving) body is on its
+/// target at rest in the other phase too: the boundary's own rows for it go. Beside
 /// centre rows they were nearly dependent: on `step` the six smallest singular values
 /// of the equality Jacobian (3.4e-3 to 2.6e-2, against 4.1e4 at the top) were each a
 /// boundary pose row against the adjacent interval's closure rows, the last violation
@@ -177,18 +180,19 @@ fn anchor(sc: &Scenario, phase: usize, interval: usize) -> Anchor {
         return Anchor::Centre;
     }
     let here = &sc.phases[phase];
-    let arrives = phase > 0
-        && interval == 0
-        && here
-            .stances
-            .iter()
-            .any(|s| sc.phases[phase - 1].stance_of(s.body).is_none());
-    let leaves = phase + 1 < sc.phases.len()
-        && interval + 1 == here.intervals
-        && here
-            .stances
-            .iter()
-            .any(|s| sc.phases[phase + 1].stance_of(s.body).is_none());
+    // A body arrives from (leaves to) the neighbouring phase while another stays: the
+    // staying body ties the two phases' computed bases together at the boundary, which
+    // the implication needs. (With no body staying, or a single stance and no closure
+    // rows at all, the boundary keeps its rows.)
+    let changes = |other: usize| {
+        let o = &sc.phases[other];
+        let new = here.stances.iter().any(|s| o.stance_of(s.body).is_none());
+        let kept = here.stances.iter().any(|s| o.stance_of(s.body).is_some());
+        new && kept
+    };
+    let arrives = phase > 0 && interval == 0 && changes(phase - 1);
+    let leaves =
+        phase + 1 < sc.phases.len() && interval + 1 == here.intervals && changes(phase + 1);
     match (arrives, leaves) {
         (true, false) => Anchor::Start,
         (false, true) => Anchor::End,

@@ -36,8 +36,9 @@
 //! with degree 5 and the value at each interval's end as a fifth row (5 rows against 3
 //! coefficients), and a square count (degree 7, 5 against 5) was just as ill-conditioned.
 //! Hence degree 7 by default and `N_eq + 1 = 4` rows per interval: one coefficient to
-//! spare, which a phase's last interval needs where the boundary also pins the residual
-//! (a body leaving at rest on its target). The spare coefficients would let the residual
+//! spare. Where a body arrives or leaves, the adjacent interval's rows are expanded at
+//! that boundary rather than at its centre (`Anchor` in `problem`), so that they are the
+//! boundary's conditions instead of adding to them. The spare coefficients would let the residual
 //! grow between the centres (8 mm, as the optimiser spends them on the cost), so the
 //! closure family also bounds the residual over the whole interval as an inequality
 //! (`|h| ≤ closure_tolerance`, Bernstein rows as above): a band does not over-determine.

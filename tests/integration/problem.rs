@@ -976,3 +976,51 @@ fn boundary_rows_do_not_repeat_the_closure_rows_beside_them() {
         ratio
     );
 }
+
+#[test]
+fn a_boundary_with_no_body_staying_keeps_its_rows() {
+    // The anchored rows imply a body's arrival only through a body that stays in stance
+    // across the boundary (it ties the two phases' computed bases together). On `step`
+    // every boundary has one; with the last phase's right foot swapped for the left
+    // alone, boundary 2 has none and keeps its rows for both feet.
+    let path = repo().join("scenarios/step.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sc = Scenario::load(&path).unwrap();
+    let labels = |text: &str| -> Vec<String> {
+        let sc = Scenario::from_texts(&path, text, &sc.robot_file, &sc.robot_text, None).unwrap();
+        Problem::new(sc)
+            .unwrap()
+            .rows
+            .iter()
+            .map(|r| r.label.clone())
+            .collect()
+    };
+    let anchored = |ls: &[String], s: &str| ls.iter().filter(|l| l.ends_with(s)).count();
+    let step = labels(&text);
+    assert!(!step
+        .iter()
+        .any(|l| l.contains("arrives") || l.contains("leaves")));
+    // Closure rows (x, y, θ of the left foot, #0-#3) at phase 0's end and phase 2's start.
+    assert_eq!(anchored(&step, "at the end"), 12);
+    assert_eq!(anchored(&step, "at the start"), 12);
+    let swapped = text.replace(
+        "stances = { left_foot = [0.6, 0.0, 0.0], right_foot = [0.3, 0.0, 0.0] }",
+        "stances = { left_foot = [0.6, 0.0, 0.0] }",
+    );
+    assert_ne!(swapped, text);
+    let ls = labels(&swapped);
+    assert_eq!(
+        ls.iter()
+            .filter(|l| l.contains("arrives at the end of phase 1"))
+            .count(),
+        9
+    );
+    assert_eq!(
+        ls.iter()
+            .filter(|l| l.contains("leaves at the start of phase 2"))
+            .count(),
+        9
+    );
+    assert_eq!(anchored(&ls, "at the start"), 0);
+    assert_eq!(anchored(&ls, "at the end"), 12);
+}
