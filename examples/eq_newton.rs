@@ -5,7 +5,7 @@
 //! the correction (a double root), and any solver's steps will only halve them.
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -18,10 +18,6 @@ fn main() {
     let eq: Vec<usize> = (0..pb.rows.len())
         .filter(|&i| pb.rows[i].equality)
         .collect();
-    let mut pos = vec![usize::MAX; pb.rows.len()];
-    for (k, &i) in eq.iter().enumerate() {
-        pos[i] = k;
-    }
     let mut p = pf.parameters.clone();
     let np = pb.n_params();
     for it in 0..=its {
@@ -43,12 +39,7 @@ fn main() {
         if it == its {
             break;
         }
-        let mut j = DMatrix::<f64>::zeros(eq.len(), np);
-        for &(r, c, v) in &ev.jacobian {
-            if pos[r] != usize::MAX && c < np {
-                j[(pos[r], c)] += v / pb.rows[r].scale;
-            }
-        }
+        let (_, j) = pb.scaled_equality_jacobian(&ev);
         let svd = j.svd(true, true);
         let d = svd.solve(&(-g), 1e-10).expect("svd");
         for k in 0..np {

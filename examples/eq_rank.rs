@@ -3,7 +3,6 @@
 
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
-use nalgebra::DMatrix;
 
 fn main() {
     let path = std::env::args().nth(1).expect("usage: eq_rank PLAN.json");
@@ -20,19 +19,7 @@ fn main() {
         (pf.parameters, Problem::new(sc).expect("problem"))
     };
     let ev = pb.evaluate(&pb.variables(&x), true);
-    let eq: Vec<usize> = (0..pb.rows.len())
-        .filter(|&i| pb.rows[i].equality)
-        .collect();
-    let mut pos = vec![usize::MAX; pb.rows.len()];
-    for (k, &i) in eq.iter().enumerate() {
-        pos[i] = k;
-    }
-    let mut j = DMatrix::<f64>::zeros(eq.len(), pb.n_params());
-    for &(r, c, v) in &ev.jacobian {
-        if pos[r] != usize::MAX {
-            j[(pos[r], c)] += v / pb.rows[r].scale;
-        }
-    }
+    let (eq, j) = pb.scaled_equality_jacobian(&ev);
     let svd = j.clone().svd(false, true);
     let mut s: Vec<f64> = svd.singular_values.iter().copied().collect();
     s.sort_by(|a, b| b.total_cmp(a));

@@ -369,6 +369,12 @@ pub struct PlanArgs {
     /// then computed; the default)
     #[arg(long, value_enum)]
     pub curvature: Option<crate::model::scenario::Curvature>,
+    /// Where the closure rows beside a touchdown or lift-off are expanded: centre (the
+    /// paper's rows, with the boundary's rows for the body; the default) or boundary
+    /// (there, implying those rows; better conditioned, but walk's QPs then need
+    /// Clarabel's robust retry)
+    #[arg(long, value_enum)]
+    pub closure_anchor: Option<crate::model::scenario::ClosureAnchor>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -389,6 +395,7 @@ impl PlanArgs {
             continuity: self.continuity,
             closure_tolerance: self.closure_tolerance,
             curvature: self.curvature,
+            closure_anchor: self.closure_anchor,
             ..Default::default()
         }
     }

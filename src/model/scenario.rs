@@ -65,6 +65,7 @@ pub struct PlannerFile {
     pub continuity: Option<usize>,
     pub force_degree: Option<usize>,
     pub curvature: Option<Curvature>,
+    pub closure_anchor: Option<ClosureAnchor>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -101,6 +102,18 @@ pub enum ForceMode {
     Computed,
     Variables,
 }
+/// Where the closure equalities of an interval beside a touchdown or lift-off are
+/// expanded (README, "The planner today", session 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ClosureAnchor {
+    /// At the interval's centre, with the boundary's rows for the arriving or leaving
+    /// body beside them (the paper's rows).
+    Centre,
+    /// At the boundary, where they imply the boundary's rows, which go.
+    Boundary,
+}
+
 /// How the planner models the Lagrangian's curvature (README, "The planner today").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -153,6 +166,7 @@ pub struct PlannerSettings {
     /// Degree of the force B-splines when forces = "variables" (3: the paper's 4th order).
     pub force_degree: usize,
     pub curvature: Curvature,
+    pub closure_anchor: ClosureAnchor,
 }
 
 impl Default for PlannerSettings {
@@ -174,6 +188,7 @@ impl Default for PlannerSettings {
             continuity: 2,
             force_degree: 3,
             curvature: Curvature::Auto,
+            closure_anchor: ClosureAnchor::Centre,
         }
     }
 }
@@ -198,6 +213,7 @@ impl PlannerSettings {
             continuity: Some(self.continuity),
             force_degree: Some(self.force_degree),
             curvature: Some(self.curvature),
+            closure_anchor: Some(self.closure_anchor),
         }
     }
 
@@ -221,6 +237,7 @@ impl PlannerSettings {
             continuity: p.continuity.unwrap_or(d.continuity),
             force_degree: p.force_degree.unwrap_or(d.force_degree),
             curvature: p.curvature.unwrap_or(d.curvature),
+            closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
         if !(1..=3).contains(&s.case) {
@@ -621,6 +638,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         continuity: o.continuity.or(base.continuity),
         force_degree: o.force_degree.or(base.force_degree),
         curvature: o.curvature.or(base.curvature),
+        closure_anchor: o.closure_anchor.or(base.closure_anchor),
     }
 }
 

@@ -16,7 +16,7 @@ pub mod transcription;
 pub mod verify;
 
 use crate::error::{Error, Result};
-use crate::model::scenario::{BaseMode, CostMode, Scenario, Transcription};
+use crate::model::scenario::{BaseMode, ClosureAnchor, CostMode, Scenario, Transcription};
 use crate::scalar::{Dual, Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 use families::{
@@ -176,7 +176,9 @@ enum Anchor {
 }
 
 fn anchor(sc: &Scenario, phase: usize, interval: usize) -> Anchor {
-    if sc.planner.transcription != Transcription::Taylor {
+    if sc.planner.transcription != Transcription::Taylor
+        || sc.planner.closure_anchor != ClosureAnchor::Boundary
+    {
         return Anchor::Centre;
     }
     let here = &sc.phases[phase];
@@ -615,6 +617,30 @@ impl Problem {
             ineq.iter().map(|x| x.c[0]).collect(),
             eq.iter().map(|x| x.c[0]).collect(),
         )
+    }
+
+    /// The equality rows and their Jacobian over P from `ev` (evaluated with
+    /// derivatives), each row divided by its unit as the solver scales it: what the
+    /// conditioning diagnostics read.
+    pub fn scaled_equality_jacobian(
+        &self,
+        ev: &Evaluation,
+    ) -> (Vec<usize>, nalgebra::DMatrix<f64>) {
+        let eq: Vec<usize> = (0..self.rows.len())
+            .filter(|&i| self.rows[i].equality)
+            .collect();
+        let mut pos = vec![usize::MAX; self.rows.len()];
+        for (k, &i) in eq.iter().enumerate() {
+            pos[i] = k;
+        }
+        let np = self.n_params();
+        let mut j = nalgebra::DMatrix::<f64>::zeros(eq.len(), np);
+        for &(r, c, v) in &ev.jacobian {
+            if pos[r] != usize::MAX && c < np {
+                j[(pos[r], c)] += v / self.rows[r].scale;
+            }
+        }
+        (eq, j)
     }
 
     /// Evaluates every row and the cost at the solver's variables `p` (P and the

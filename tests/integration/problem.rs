@@ -3,7 +3,9 @@
 use crate::util::{repo, Rng};
 use multicontact::model::dynamics::{mass_matrix, rnea};
 use multicontact::model::kinematics::point_jacobian;
-use multicontact::model::scenario::{BaseMode, CostMode, ForceMode, PlannerFile, Transcription};
+use multicontact::model::scenario::{
+    BaseMode, ClosureAnchor, CostMode, ForceMode, PlannerFile, Transcription,
+};
 use multicontact::model::{Scenario, Workspace};
 use multicontact::problem::families::Family;
 use multicontact::problem::motion::{At, Motion};
@@ -691,7 +693,17 @@ fn rejected_alternatives_reduce_to_the_method() {
 /// central differences in time.
 #[test]
 fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
-    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    for (anchor, expect) in [(ClosureAnchor::Centre, 0), (ClosureAnchor::Boundary, 8)] {
+        equality_rows_match(anchor, expect);
+    }
+}
+
+fn equality_rows_match(anchor: ClosureAnchor, expect_anchored: usize) {
+    let planner = PlannerFile {
+        closure_anchor: Some(anchor),
+        ..Default::default()
+    };
+    let pb = Problem::new(scenario("walk", planner)).unwrap();
     let p = random_p(&pb, 12);
     let ev = pb.evaluate(&pb.variables(&p), false);
     let neq = pb.sc.planner.equality_order;
@@ -743,7 +755,7 @@ fn equality_rows_are_the_scaled_taylor_coefficients_of_the_residual() {
     }
     assert!(checked > 50, "{checked}");
     // Walk: a foot arrives or leaves at each of its 8 inner boundaries.
-    assert_eq!(anchored, 8);
+    assert_eq!(anchored, expect_anchored);
 }
 
 #[test]
@@ -942,47 +954,44 @@ fn block_hessians_carry_the_whole_curvature() {
 
 #[test]
 fn boundary_rows_do_not_repeat_the_closure_rows_beside_them() {
-    // Where a foot arrives or leaves, the adjacent interval's closure rows are expanded
-    // at that boundary, and they with the joints' continuity imply the foot's pose,
-    // velocity and acceleration there: the boundary has no rows of its own for it.
-    // Beside centred closure rows those rows were nearly dependent: at walk's posture
-    // guess the scaled equality Jacobian's smallest singular value was 6.5e-7 of its
-    // largest (3.2e-3); with the anchored rows it is 1.9e-5 (4.4e-2).
-    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
-    assert!(pb
-        .rows
-        .iter()
-        .all(|r| !r.label.contains("arrives") && !r.label.contains("leaves")));
-    let p = pb.initial_guess(multicontact::problem::init::Init::Posture);
-    let ev = pb.evaluate(&pb.variables(&p), true);
-    let eq: Vec<usize> = (0..pb.rows.len())
-        .filter(|&i| pb.rows[i].equality)
-        .collect();
-    let mut pos = vec![usize::MAX; pb.rows.len()];
-    for (k, &i) in eq.iter().enumerate() {
-        pos[i] = k;
-    }
-    let mut j = nalgebra::DMatrix::<f64>::zeros(eq.len(), pb.n_params());
-    for &(r, c, v) in &ev.jacobian {
-        if pos[r] != usize::MAX {
-            j[(pos[r], c)] += v / pb.rows[r].scale;
-        }
-    }
-    let s = j.singular_values();
-    let ratio = s.min() / s.max();
-    assert!(
-        ratio > 1e-5,
-        "smallest singular value {:.2e} of the largest",
-        ratio
-    );
+    // With `closure_anchor = "boundary"`, where a foot arrives or leaves, the adjacent
+    // interval's closure rows are expanded at that boundary, and they with the joints'
+    // continuity imply the foot's pose, velocity and acceleration there: the boundary
+    // has no rows of its own for it. Beside centred closure rows those rows are nearly
+    // dependent: at walk's posture guess the scaled equality Jacobian's smallest
+    // singular value is 6.5e-7 of its largest (3.2e-3) with centred rows, 1.9e-5
+    // (4.4e-2) with anchored ones.
+    let ratio = |anchor: ClosureAnchor| {
+        let planner = PlannerFile {
+            closure_anchor: Some(anchor),
+            ..Default::default()
+        };
+        let pb = Problem::new(scenario("walk", planner)).unwrap();
+        let boundary_rows = pb
+            .rows
+            .iter()
+            .filter(|r| r.label.contains("arrives") || r.label.contains("leaves"))
+            .count();
+        let p = pb.initial_guess(multicontact::problem::init::Init::Posture);
+        let ev = pb.evaluate(&pb.variables(&p), true);
+        let (_, j) = pb.scaled_equality_jacobian(&ev);
+        let s = j.singular_values();
+        (boundary_rows, s.min() / s.max())
+    };
+    let (rows, centred) = ratio(ClosureAnchor::Centre);
+    assert_eq!(rows, 8 * 9);
+    assert!(centred < 1e-6, "centred: {centred:.2e}");
+    let (rows, anchored) = ratio(ClosureAnchor::Boundary);
+    assert_eq!(rows, 0);
+    assert!(anchored > 1e-5, "anchored: {anchored:.2e}");
 }
 
 #[test]
 fn a_boundary_with_no_body_staying_keeps_its_rows() {
     // The anchored rows imply a body's arrival only through a body that stays in stance
     // across the boundary (it ties the two phases' computed bases together). On `step`
-    // every boundary has one; with the last phase's right foot swapped for the left
-    // alone, boundary 2 has none and keeps its rows for both feet.
+    // (which anchors them) every boundary has one; with the last phase's right foot
+    // swapped for the left alone, boundary 2 has none and keeps its rows for both feet.
     let path = repo().join("scenarios/step.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let sc = Scenario::load(&path).unwrap();
