@@ -68,9 +68,11 @@ pub fn augment(locals: &[usize], h: &[f64], rows: &[(usize, Vec<(usize, f64)>)])
         if nn == 0.0 || !nn.is_finite() {
             continue;
         }
-        for &(ci, vi) in a {
-            for &(cj, vj) in a {
-                normals[(index(ci), index(cj))] += vi * vj / nn;
+        // Local indices once per row, not once per entry pair.
+        let local: Vec<(usize, f64)> = a.iter().map(|&(c, v)| (index(c), v)).collect();
+        for &(i, vi) in &local {
+            for &(j, vj) in &local {
+                normals[(i, j)] += vi * vj / nn;
             }
         }
     }

@@ -280,13 +280,8 @@ pub fn solve<N: Nlp>(
         // initial 1e-3 × identity, the first step from a walk plan whose rows held to
         // 8e-6 broke them by 0.6.
         if let Some(hs) = nlp.lagrangian_hessians(&cur.x, &vec![0.0; m]) {
-            let held = held_rows(&cur, &eq, &scale);
-            set_computed(
-                &mut blocks,
-                &hs,
-                &locals,
-                st.augment_curvature.then_some(&held),
-            );
+            let held = st.augment_curvature.then(|| held_rows(&cur, &eq, &scale));
+            set_computed(&mut blocks, &hs, &locals, held.as_ref());
             cur.ev.hess.clear();
             computed_curvature = true;
         }
@@ -640,13 +635,8 @@ pub fn solve<N: Nlp>(
             }
             match exact {
                 Some(hs) => {
-                    let held = held_rows(&next, &eq, &scale);
-                    set_computed(
-                        &mut blocks,
-                        &hs,
-                        &locals,
-                        st.augment_curvature.then_some(&held),
-                    );
+                    let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
+                    set_computed(&mut blocks, &hs, &locals, held.as_ref());
                     // The blocks carry the cost's model now: clipping each block's sum,
                     // not the constraints' part alone, keeps the cost's curvature
                     // where it offsets the constraints' negative curvature.
