@@ -26,12 +26,9 @@ fn main() {
         .iter()
         .find(|b| b.kind == BlockKind::Interval { phase, interval })
         .unwrap();
-    let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
     let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
-    let per = pb.inequality_rows_per_function(interval);
-    let nf = ineq.len() / per;
-    for f in 0..nf {
-        let rows = &ineq[f * per..(f + 1) * per];
+    for (f, rows) in pb.inequality_function_rows(b).into_iter().enumerate() {
+        let rows: Vec<usize> = rows.collect();
         let label = &pb.rows[rows[0]].label;
         if !label.contains(want.as_str()) {
             continue;

@@ -4,7 +4,7 @@
 //! printing status, iterations, time and objective of each.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
-use multicontact::solver::qp::{robust_settings, tight_settings, Qp};
+use multicontact::solver::qp::{robust_settings, settings_at, Qp, TIGHT_TOL};
 use std::time::Instant;
 
 fn main() {
@@ -44,7 +44,12 @@ fn main() {
         p.nnz(),
         a.nnz()
     );
-    let tight = tight_settings;
+    // `QP_TOL=1e-6`: the first solve at the planner's early tolerance (its trace's `qp tol`).
+    let tol: f64 = std::env::var("QP_TOL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(TIGHT_TOL);
+    let tight = || settings_at(tol);
     let variants: Vec<(&str, DefaultSettings<f64>)> = vec![
         ("the planner's first solve", tight()),
         (
@@ -171,7 +176,7 @@ fn main() {
     }
     let qs: Vec<f64> = qp.q.iter().map(|v| v * sigma).collect();
     let t = Instant::now();
-    let mut s = DefaultSolver::new(&ps, &qs, &a, &b, &cones, tight()).expect("solver");
+    let mut s = DefaultSolver::new(&ps, &qs, &a, &b, &cones, settings_at(tol)).expect("solver");
     s.solve();
     let sol = &s.solution;
     println!(

@@ -40,6 +40,13 @@ impl Family {
 pub trait Continuous {
     const FAMILY: Family;
     const EQUALITY: bool;
+    /// The functions come in pairs `(g, ĝ)` (a two-sided bound: `f − a` and `−f − b`)
+    /// whose sum is constant in time, so their Taylor remainders are one and the
+    /// transcription gives the pair one epigraph variable and one set of remainder rows.
+    /// Two copies made the rows `√2 (ĉ_{K+1} + 2ĉ_{K+2}) − rᵢ ≤ 0` of the two identical,
+    /// and with both variables at their floor the QP's active set was dependent: on walk
+    /// that was one of the exact dependencies of the QPs Clarabel failed on.
+    const MIRRORED: bool = false;
     /// One label per function on `phase`, in the order `functions` fills them.
     fn labels(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<String>;
     /// A typical magnitude of the functions (their unit), for scaling.
@@ -59,6 +66,7 @@ pub struct TorqueLimits;
 impl Continuous for TorqueLimits {
     const FAMILY: Family = Family::Torque;
     const EQUALITY: bool = false;
+    const MIRRORED: bool = true;
     fn labels(&self, sc: &Scenario, _: &ParamMap, _: usize) -> Vec<String> {
         sc.model
             .joints
@@ -83,8 +91,12 @@ impl Continuous for TorqueLimits {
     }
 }
 
-/// Unilateral contact and Coulomb friction at every stance point:
-/// `−f_n ≤ 0`, `±f_t − μ f_n ≤ 0` (N).
+/// Coulomb friction at every stance point, `±f_t − μ f_n ≤ 0` (N). Unilateral contact
+/// `−f_n ≤ 0` is their sum over `2μ` (μ is validated positive), exactly for values and
+/// Bernstein coefficients, which are linear, and for the remainder estimate, a norm; so
+/// it is not a row of its own. It was until session 12, and at a point with no force (a
+/// foot unloaded at lift-off) its three rows active on two unknowns made the QP's
+/// active set dependent (walk, `examples/qp_settings.rs`).
 pub struct FrictionCone;
 
 impl Continuous for FrictionCone {
@@ -96,11 +108,7 @@ impl Continuous for FrictionCone {
             .iter()
             .flat_map(|&(b, k)| {
                 let n = &sc.model.contacts[b].name;
-                [
-                    format!("{n}[{k}] unilateral"),
-                    format!("{n}[{k}] cone +"),
-                    format!("{n}[{k}] cone -"),
-                ]
+                [format!("{n}[{k}] cone +"), format!("{n}[{k}] cone -")]
             })
             .collect()
     }
@@ -116,7 +124,6 @@ impl Continuous for FrictionCone {
     ) {
         let mu = sc.friction;
         for p in &m.points {
-            out.push(-p.normal);
             out.push(p.tangential - p.normal * mu);
             out.push(-p.tangential - p.normal * mu);
         }
@@ -180,6 +187,7 @@ impl ClosureBand {
 impl Continuous for ClosureBand {
     const FAMILY: Family = Family::Closure;
     const EQUALITY: bool = false;
+    const MIRRORED: bool = true;
     fn labels(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<String> {
         if !Self::on(sc) {
             return Vec::new();
@@ -279,6 +287,20 @@ impl ClearancePoint {
 }
 
 /// Bodies not in stance, and every link shape not carrying a stance body, above every
+/// The link nearest the base on which point `p` of link `link` (in its frame) is fixed,
+/// and the point in that link's frame: a point at a link's joint is its parent's point
+/// at the joint's origin.
+fn fixed_point(m: &crate::model::Model, mut link: usize, mut p: [f64; 2]) -> (usize, [f64; 2]) {
+    while p[0].abs() < 1e-12 && p[1].abs() < 1e-12 {
+        let Some(j) = m.links[link].joint else {
+            break;
+        };
+        link = m.joints[j].parent;
+        p = m.joints[j].origin;
+    }
+    (link, p)
+}
+
 /// surface: `need − height ≤ 0` (m) while the point is over the surface.
 pub struct Clearance {
     pub per_phase: Vec<Vec<ClearancePoint>>,
@@ -344,6 +366,24 @@ impl Clearance {
                     let (support, radius) = shape.support_points();
                     for (pi, p) in support.into_iter().enumerate() {
                         for (si, surf) in sc.surfaces.iter().enumerate() {
+                            // One world point can be several shapes' (both thighs'
+                            // capsules start at the hip, a shank's where its thigh's
+                            // ends) or a contact point (a foot box's corner): only the
+                            // largest need is a row. The others would repeat its
+                            // remainder rows, dependent where their variables sit at the
+                            // floor. A contact point stays (it also holds on touching
+                            // intervals, where shapes are exempt).
+                            let here = fixed_point(m, i, p);
+                            let same = |q: &ClearancePoint| {
+                                let (l, x) = fixed_point(m, q.link, q.point);
+                                q.surface == si
+                                    && l == here.0
+                                    && (x[0] - here.1[0]).hypot(x[1] - here.1[1]) < 1e-12
+                            };
+                            if pts.iter().any(|q| same(q) && q.need >= radius) {
+                                continue;
+                            }
+                            pts.retain(|q| q.contact || !same(q));
                             pts.push(ClearancePoint {
                                 link: i,
                                 point: p,

@@ -123,6 +123,9 @@ pub struct Problem {
     /// `(row, variable, coefficient)`: how the epigraph variables enter the rows (+1 in
     /// their function's Bernstein rows, −1 in its remainder rows).
     aux_terms: Vec<(usize, usize, f64)>,
+    /// Per phase, per inequality function: whether it is the second of a mirrored pair
+    /// (`Continuous::MIRRORED`), sharing the first's epigraph variable and remainder rows.
+    shares_remainder: Vec<Vec<bool>>,
 }
 
 /// An end of an interval where the inequalities are also imposed exactly.
@@ -263,6 +266,16 @@ macro_rules! with_series_len {
 // After the macro, which it uses.
 mod hessian;
 
+/// What one continuous family contributes on one phase.
+struct FamilyRows {
+    family: Family,
+    equality: bool,
+    /// Its functions pair up and each pair shares a remainder (`Continuous::MIRRORED`).
+    mirrored: bool,
+    labels: Vec<String>,
+    scale: f64,
+}
+
 /// The continuous families in row order.
 struct Families<'a> {
     torque: TorqueLimits,
@@ -285,25 +298,16 @@ impl<'a> Families<'a> {
         }
     }
 
-    /// `(family, equality, labels, scale)` per family on `phase`.
-    fn describe(
-        &self,
-        sc: &Scenario,
-        map: &ParamMap,
-        phase: usize,
-    ) -> Vec<(Family, bool, Vec<String>, f64)> {
-        fn one<F: Continuous>(
-            f: &F,
-            sc: &Scenario,
-            map: &ParamMap,
-            phase: usize,
-        ) -> (Family, bool, Vec<String>, f64) {
-            (
-                F::FAMILY,
-                F::EQUALITY,
-                f.labels(sc, map, phase),
-                f.scale(sc),
-            )
+    /// Each family's rows on `phase`, in row order.
+    fn describe(&self, sc: &Scenario, map: &ParamMap, phase: usize) -> Vec<FamilyRows> {
+        fn one<F: Continuous>(f: &F, sc: &Scenario, map: &ParamMap, phase: usize) -> FamilyRows {
+            FamilyRows {
+                family: F::FAMILY,
+                equality: F::EQUALITY,
+                mirrored: F::MIRRORED,
+                labels: f.labels(sc, map, phase),
+                scale: f.scale(sc),
+            }
         }
         vec![
             one(&self.torque, sc, map, phase),
@@ -365,18 +369,25 @@ impl Problem {
                 (Transcription::Grid, _) => (0..st.grid_points).map(|r| format!("#{r}")).collect(),
             }
         };
+        let mut shares_remainder = Vec::new();
         for (k, ph) in sc.phases.iter().enumerate() {
             let desc = fams.describe(&sc, &map, k);
+            shares_remainder.push(
+                desc.iter()
+                    .filter(|fr| !fr.equality)
+                    .flat_map(|fr| (0..fr.labels.len()).map(|f| fr.mirrored && f % 2 == 1))
+                    .collect::<Vec<bool>>(),
+            );
             for i in 0..ph.intervals {
                 let start = rows.len();
                 // Inequalities first, then equalities: the order `functions` fills them.
                 for pass_eq in [false, true] {
-                    for (fam, eq, labels, scale) in &desc {
-                        if *eq != pass_eq {
+                    for fr in &desc {
+                        if fr.equality != pass_eq {
                             continue;
                         }
-                        let mut suffixes = row_labels(*eq, i);
-                        if *eq {
+                        let mut suffixes = row_labels(fr.equality, i);
+                        if fr.equality {
                             match anchor(&sc, k, i) {
                                 Anchor::Centre => {}
                                 Anchor::Start => {
@@ -387,28 +398,37 @@ impl Problem {
                                 }
                             }
                         }
-                        for l in labels {
-                            if taylor && !*eq {
-                                let var = map.len() + aux_rows.len();
+                        for (f, l) in fr.labels.iter().enumerate() {
+                            let epigraph = taylor && !fr.equality;
+                            // The second of a mirrored pair: the first's variable, and
+                            // no remainder rows of its own.
+                            let shares = epigraph && fr.mirrored && f % 2 == 1;
+                            if epigraph {
                                 let first = rows.len();
-                                aux_rows.push(first);
+                                if !shares {
+                                    aux_rows.push(first);
+                                }
+                                let var = map.len() + aux_rows.len() - 1;
                                 let bern = st.taylor_order + 1;
                                 let ends = exact_ends(i).len();
                                 for j in 0..bern {
                                     aux_terms.push((first + j, var, 1.0));
                                 }
-                                for j in 0..REMAINDER_ROWS {
-                                    aux_terms.push((first + bern + ends + j, var, -1.0));
+                                if !shares {
+                                    for j in 0..REMAINDER_ROWS {
+                                        aux_terms.push((first + bern + ends + j, var, -1.0));
+                                    }
                                 }
                             }
-                            for r in &suffixes {
+                            let own = suffixes.len() - if shares { REMAINDER_ROWS } else { 0 };
+                            for r in &suffixes[..own] {
                                 rows.push(RowInfo {
-                                    family: *fam,
-                                    equality: *eq,
+                                    family: fr.family,
+                                    equality: fr.equality,
                                     phase: k,
                                     interval: Some(i),
                                     label: format!("{l} {r}"),
-                                    scale: *scale,
+                                    scale: fr.scale,
                                 });
                             }
                         }
@@ -532,6 +552,7 @@ impl Problem {
             upper,
             aux_rows,
             aux_terms,
+            shares_remainder,
             sc,
             map,
             rows,
@@ -542,17 +563,36 @@ impl Problem {
         })
     }
 
-    /// Rows per inequality function on `interval` of a phase: the Bernstein rows of its
-    /// Taylor model (or the grid's points), then its exact values at the interval's ends
-    /// (Taylor transcription).
-    pub fn inequality_rows_per_function(&self, interval: usize) -> usize {
+    /// The rows of each inequality function of an interval block, in order: the
+    /// Bernstein rows of its Taylor model, its exact values at the interval's ends, then
+    /// its remainder rows unless it shares its pair's (Taylor transcription); or the
+    /// grid's points. Empty for other blocks.
+    pub fn inequality_function_rows(&self, block: &Block) -> Vec<Range<usize>> {
+        let BlockKind::Interval { phase, interval } = block.kind else {
+            return Vec::new();
+        };
         let st = &self.sc.planner;
-        match st.transcription {
-            Transcription::Taylor => {
-                st.taylor_order + 1 + exact_ends(interval).len() + REMAINDER_ROWS
-            }
-            Transcription::Grid => st.grid_points,
+        let mut out = Vec::new();
+        let mut at = block.rows.start;
+        for &shares in &self.shares_remainder[phase] {
+            let n = match st.transcription {
+                Transcription::Taylor => {
+                    st.taylor_order
+                        + 1
+                        + exact_ends(interval).len()
+                        + if shares { 0 } else { REMAINDER_ROWS }
+                }
+                Transcription::Grid => st.grid_points,
+            };
+            out.push(at..at + n);
+            at += n;
         }
+        debug_assert!(
+            at <= block.rows.end && (at == block.rows.end || self.rows[at].equality),
+            "{:?}",
+            block.kind
+        );
+        out
     }
 
     /// The entries of P (what a plan file stores).
@@ -809,15 +849,16 @@ impl Problem {
                         }
                         m.long.eval(sc, &self.map, at, get);
                         fams.functions(sc, at, &m.long, &mut m.ineq_long, &mut m.eq_long);
-                        let per = self.inequality_rows_per_function(interval);
+                        let shares = &self.shares_remainder[phase];
+                        debug_assert_eq!(shares.len(), m.ineq_long.len());
                         for (f, g) in m.ineq_long.iter().enumerate() {
-                            let first = out.len();
                             bernstein_rows(g, half, st.taylor_order, &self.bern, out);
                             for e in &m.ends[..ends.len()] {
                                 out.push(e[f]);
                             }
-                            remainder_rows(g, half, st.taylor_order, out);
-                            debug_assert_eq!(out.len() - first, per);
+                            if !shares[f] {
+                                remainder_rows(g, half, st.taylor_order, out);
+                            }
                         }
                         let (anchored, width) = match anchor(sc, phase, interval) {
                             Anchor::Centre => (None, half),

@@ -1181,6 +1181,9 @@ fn build_qp<N: Nlp>(
         nrow += 1;
     }
     qp.b_in = b_in;
+    if qp::dumping() {
+        label_qp(nlp, &mut qp, &rows, &elastic, n);
+    }
     (
         qp,
         RowMap {
@@ -1190,6 +1193,32 @@ fn build_qp<N: Nlp>(
             slacks: n..nv,
         },
     )
+}
+
+/// Names the rows and variables of a QP from [`build_qp`] in its own order: the kept
+/// rows, the slacks' sign rows, then each variable's upper and lower bound row.
+fn label_qp<N: Nlp>(nlp: &N, qp: &mut Qp, rows: &[usize], elastic: &[bool], n: usize) {
+    let eq = |r: usize| nlp.is_equality(r);
+    qp.eq_labels = rows.iter().filter(|&&r| eq(r)).map(|&r| nlp.row_label(r)).collect();
+    qp.in_labels = rows.iter().filter(|&&r| !eq(r)).map(|&r| nlp.row_label(r)).collect();
+    qp.var_labels = (0..n).map(|i| nlp.variable_label(i)).collect();
+    for (k, &r) in rows.iter().enumerate() {
+        if elastic[k] {
+            let signs: &[&str] = if eq(r) { &["s+", "s-"] } else { &["t"] };
+            for s in signs {
+                qp.var_labels.push(format!("{s} of {}", nlp.row_label(r)));
+            }
+        }
+    }
+    for k in n..qp.n {
+        let v = qp.var_labels[k].clone();
+        qp.in_labels.push(format!("{v} >= 0"));
+    }
+    for i in 0..n {
+        let v = &qp.var_labels[i];
+        qp.in_labels.push(format!("upper bound of {v}"));
+        qp.in_labels.push(format!("lower bound of {v}"));
+    }
 }
 
 /// Marks in `forced` the rows left out of the QP whose linearisation the step `d`

@@ -14,6 +14,22 @@ pub struct Qp {
     pub b_eq: Vec<f64>,
     pub ineq: Vec<(usize, usize, f64)>,
     pub b_in: Vec<f64>,
+    /// What each equality row, inequality row and variable is, for studying a dumped QP
+    /// offline; filled only when a dump is asked for (see [`Qp::dump`] and
+    /// [`dumping`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub eq_labels: Vec<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub in_labels: Vec<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub var_labels: Vec<String>,
+}
+
+/// Whether QPs are being dumped (`MULTICONTACT_QP_DUMP` or `MULTICONTACT_QP_DUMP_ALL`),
+/// so that their builder labels rows and variables.
+pub fn dumping() -> bool {
+    std::env::var_os("MULTICONTACT_QP_DUMP").is_some()
+        || std::env::var_os("MULTICONTACT_QP_DUMP_ALL").is_some()
 }
 
 pub struct QpSolution {

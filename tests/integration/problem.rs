@@ -399,9 +399,8 @@ fn taylor_models_bound_the_dense_samples() {
             let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
                 continue;
             };
-            let ineq_rows: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
-            let per = pb.inequality_rows_per_function(interval);
-            let nf = ineq_rows.len() / per;
+            let functions = pb.inequality_function_rows(b);
+            let nf = functions.len();
             let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
             let mut dense = vec![f64::MIN; nf];
             for j in 0..=100 {
@@ -413,7 +412,7 @@ fn taylor_models_bound_the_dense_samples() {
                 }
             }
             for f in 0..nf {
-                let rows = &ineq_rows[f * per..f * per + order + 1];
+                let rows: Vec<usize> = functions[f].clone().take(order + 1).collect();
                 let bound = rows.iter().map(|&r| ev.values[r]).fold(f64::MIN, f64::max);
                 let info = &pb.rows[rows[0]];
                 // Rows and samples come from different evaluations (the series at the
@@ -788,8 +787,7 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
             .iter()
             .find(|b| b.kind == BlockKind::Interval { phase, interval })
             .unwrap();
-        let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
-        let per = pb.inequality_rows_per_function(interval);
+        let functions = pb.inequality_function_rows(b);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let s = 0.5 * (s0 + s1);
         let (g, _) = at_instant(&pb, &p, phase, interval, s);
@@ -798,7 +796,7 @@ fn touching_down_contact_points_may_not_sink_into_the_surface() {
         for point in 0..m.contacts[left].points.len() {
             let label = format!("left_foot[{point}] over ground");
             let f = (0..g.len())
-                .find(|&f| pb.rows[ineq[f * per]].label == format!("{label} #0"))
+                .find(|&f| pb.rows[functions[f].start].label == format!("{label} #0"))
                 .unwrap_or_else(|| panic!("no row {label}"));
             let height = contact_point(&m, &ws, left, point)[1];
             let need = if interval == last {
@@ -830,15 +828,18 @@ fn inequalities_hold_exactly_at_interval_ends() {
         let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
             continue;
         };
-        let ineq: Vec<usize> = b.rows.clone().filter(|&r| !pb.rows[r].equality).collect();
-        let per = pb.inequality_rows_per_function(interval);
+        let functions = pb.inequality_function_rows(b);
         let ends = if interval == 0 { 2 } else { 1 };
-        assert_eq!(per, order + 1 + ends + 4);
         let (s0, s1) = pb.map.phases[phase].spline.interval_bounds(interval);
         let (start, _) = at_instant(&pb, &p, phase, interval, s0);
         let (end, _) = at_instant(&pb, &p, phase, interval, s1);
-        for f in 0..ineq.len() / per {
-            let rows = &ineq[f * per..(f + 1) * per];
+        for (f, rows) in functions.iter().enumerate() {
+            let rows: Vec<usize> = rows.clone().collect();
+            // The second of a mirrored pair (a two-sided bound) shares the first's
+            // remainder rows.
+            let shares = pb.rows[rows[0]].label.contains(" lower ")
+                && matches!(pb.rows[rows[0]].family, Family::Torque | Family::Closure);
+            assert_eq!(rows.len(), order + 1 + ends + if shares { 0 } else { 4 });
             let last = rows[order + ends];
             assert!(
                 pb.rows[last].label.ends_with("at end"),
@@ -1032,4 +1033,81 @@ fn a_boundary_with_no_body_staying_keeps_its_rows() {
     );
     assert_eq!(anchored(&ls, "at the start"), 0);
     assert_eq!(anchored(&ls, "at the end"), 12);
+}
+
+/// Rows whose gradients are dependent and that can be active together make the QP's
+/// active set degenerate (Clarabel failed on such QPs on walk). Two such sets existed:
+/// a two-sided bound's upper and lower functions each had remainder rows, identical in
+/// P (their high coefficients are negatives), each held by its own epigraph variable;
+/// and a stance point's unilateral row beside its two cone rows, three rows on
+/// `(f_n, f_t)` that are all active at a point with no force.
+#[test]
+fn no_inequality_rows_that_can_be_active_together_are_dependent() {
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&pb, 5);
+    let ev = pb.evaluate(&pb.variables(&p), true);
+    let np = pb.n_params();
+    let mut grads: Vec<Vec<(usize, f64)>> = vec![Vec::new(); pb.rows.len()];
+    for &(r, c, v) in &ev.jacobian {
+        if c < np && v != 0.0 {
+            grads[r].push((c, v));
+        }
+    }
+    for g in grads.iter_mut() {
+        g.sort_by_key(|e| e.0);
+    }
+    // The same gradient and the same value: rows that are active together. (A gradient
+    // that is round-off, as at a point with no remainder, is no row's direction.)
+    let norm = |g: &[(usize, f64)]| g.iter().fold(0.0f64, |m, e| m.max(e.1.abs()));
+    let same = |r: usize, s: usize| {
+        let (a, b) = (&grads[r], &grads[s]);
+        let scale = norm(a).max(norm(b));
+        let mut diff: std::collections::BTreeMap<usize, f64> = Default::default();
+        for &(c, v) in a {
+            *diff.entry(c).or_default() += v;
+        }
+        for &(c, v) in b {
+            *diff.entry(c).or_default() -= v;
+        }
+        scale > 1e-9
+            && (ev.values[r] - ev.values[s]).abs() <= 1e-12 * (1.0 + ev.values[r].abs())
+            && diff.values().all(|d| d.abs() <= 1e-10 * scale)
+    };
+    let (mut remainder_rows, mut end_points) = (0, 0);
+    for b in &pb.blocks {
+        // Remainder rows of one interval: none repeats another.
+        let rem: Vec<usize> = b
+            .rows
+            .clone()
+            .filter(|&r| pb.rows[r].label.contains("remainder"))
+            .collect();
+        remainder_rows += rem.len();
+        for (i, &r) in rem.iter().enumerate() {
+            for &s in &rem[i + 1..] {
+                assert!(
+                    !same(r, s),
+                    "{} repeats {}",
+                    pb.rows[s].label,
+                    pb.rows[r].label
+                );
+            }
+        }
+        // Friction rows at one point of one interval end: as many as the unknowns
+        // (f_n, f_t) they read, so that they stay independent at a point with no force.
+        let ends: Vec<usize> = b
+            .rows
+            .clone()
+            .filter(|&r| pb.rows[r].family == Family::Friction && pb.rows[r].label.ends_with("at end"))
+            .collect();
+        let mut by_point: std::collections::BTreeMap<String, usize> = Default::default();
+        for &r in &ends {
+            let point = pb.rows[r].label.split(']').next().unwrap().to_string();
+            *by_point.entry(point).or_default() += 1;
+        }
+        for (point, n) in by_point {
+            assert_eq!(n, 2, "{point}]: {n} friction rows at one interval end");
+            end_points += 1;
+        }
+    }
+    assert!(remainder_rows > 1000 && end_points > 50, "{remainder_rows} {end_points}");
 }
