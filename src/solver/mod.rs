@@ -1199,8 +1199,16 @@ fn build_qp<N: Nlp>(
 /// rows, the slacks' sign rows, then each variable's upper and lower bound row.
 fn label_qp<N: Nlp>(nlp: &N, qp: &mut Qp, rows: &[usize], elastic: &[bool], n: usize) {
     let eq = |r: usize| nlp.is_equality(r);
-    qp.eq_labels = rows.iter().filter(|&&r| eq(r)).map(|&r| nlp.row_label(r)).collect();
-    qp.in_labels = rows.iter().filter(|&&r| !eq(r)).map(|&r| nlp.row_label(r)).collect();
+    qp.eq_labels = rows
+        .iter()
+        .filter(|&&r| eq(r))
+        .map(|&r| nlp.row_label(r))
+        .collect();
+    qp.in_labels = rows
+        .iter()
+        .filter(|&&r| !eq(r))
+        .map(|&r| nlp.row_label(r))
+        .collect();
     qp.var_labels = (0..n).map(|i| nlp.variable_label(i)).collect();
     for (k, &r) in rows.iter().enumerate() {
         if elastic[k] {

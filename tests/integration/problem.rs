@@ -1097,7 +1097,9 @@ fn no_inequality_rows_that_can_be_active_together_are_dependent() {
         let ends: Vec<usize> = b
             .rows
             .clone()
-            .filter(|&r| pb.rows[r].family == Family::Friction && pb.rows[r].label.ends_with("at end"))
+            .filter(|&r| {
+                pb.rows[r].family == Family::Friction && pb.rows[r].label.ends_with("at end")
+            })
             .collect();
         let mut by_point: std::collections::BTreeMap<String, usize> = Default::default();
         for &r in &ends {
@@ -1109,5 +1111,8 @@ fn no_inequality_rows_that_can_be_active_together_are_dependent() {
             end_points += 1;
         }
     }
-    assert!(remainder_rows > 1000 && end_points > 50, "{remainder_rows} {end_points}");
+    assert!(
+        remainder_rows > 1000 && end_points > 50,
+        "{remainder_rows} {end_points}"
+    );
 }
