@@ -6,8 +6,7 @@
 //! values below THRESHOLD, default 1e-10). A dependent active set is what made Clarabel
 //! fail on walk's QPs: a two-sided bound's two copies of one remainder, a stance point's
 //! unilateral row beside its cone rows (session 12).
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
+use clarabel::solver::{DefaultSolver, IPSolver};
 use multicontact::solver::qp::{robust_settings, Qp};
 use nalgebra::DMatrix;
 
@@ -20,29 +19,7 @@ fn main() {
     ))
     .expect("parse");
     let (n, m_eq, m_in) = (qp.n, qp.b_eq.len(), qp.b_in.len());
-    let triplets = |t: &[(usize, usize, f64)], off: usize| {
-        let (mut i, mut j, mut v) = (Vec::new(), Vec::new(), Vec::new());
-        for &(r, c, x) in t {
-            i.push(r + off);
-            j.push(c);
-            v.push(x);
-        }
-        (i, j, v)
-    };
-    let (pi, pj, pv) = triplets(&qp.p, 0);
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-    let (mut ai, mut aj, mut av) = triplets(&qp.eq, 0);
-    let (bi, bj, bv) = triplets(&qp.ineq, m_eq);
-    ai.extend(bi);
-    aj.extend(bj);
-    av.extend(bv);
-    let a = CscMatrix::new_from_triplets(m_eq + m_in, n, ai, aj, av);
-    let mut b = qp.b_eq.clone();
-    b.extend_from_slice(&qp.b_in);
-    let cones = [
-        SupportedConeT::ZeroConeT(m_eq),
-        SupportedConeT::NonnegativeConeT(m_in),
-    ];
+    let (p, a, b, cones) = qp.clarabel_data();
     let mut s = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, robust_settings()).expect("solver");
     s.solve();
     let x = &s.solution.x;

@@ -2,8 +2,7 @@
 //! planner (`MULTICONTACT_QP_DUMP=DIR` writes DIR/qp_K_retried.json whenever the tight solve fails,
 //! DIR/qp_K_both.json when the retry failed too; `MULTICONTACT_QP_DUMP_ALL=DIR` every solved one as DIR/qp_K_solved.json) with variants of Clarabel's settings,
 //! printing status, iterations, time and objective of each.
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver};
 use multicontact::solver::qp::{robust_settings, settings_at, Qp, TIGHT_TOL};
 use std::time::Instant;
 
@@ -13,31 +12,8 @@ fn main() {
         std::fs::File::open(&path).expect("open"),
     ))
     .expect("parse");
-    let n = qp.n;
-    let trip = |t: &[(usize, usize, f64)], off: usize| {
-        let (mut i, mut j, mut v) = (Vec::new(), Vec::new(), Vec::new());
-        for &(r, c, x) in t {
-            i.push(r + off);
-            j.push(c);
-            v.push(x);
-        }
-        (i, j, v)
-    };
-    let (pi, pj, pv) = trip(&qp.p, 0);
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-    let m_eq = qp.b_eq.len();
-    let (mut ai, mut aj, mut av) = trip(&qp.eq, 0);
-    let (bi, bj, bv) = trip(&qp.ineq, m_eq);
-    ai.extend(bi);
-    aj.extend(bj);
-    av.extend(bv);
-    let a = CscMatrix::new_from_triplets(m_eq + qp.b_in.len(), n, ai, aj, av);
-    let mut b = qp.b_eq.clone();
-    b.extend_from_slice(&qp.b_in);
-    let cones = [
-        SupportedConeT::ZeroConeT(m_eq),
-        SupportedConeT::NonnegativeConeT(qp.b_in.len()),
-    ];
+    let (n, m_eq) = (qp.n, qp.b_eq.len());
+    let (p, a, b, cones) = qp.clarabel_data();
     println!(
         "{n} variables, {m_eq} equalities, {} inequalities, P nnz {}, A nnz {}",
         qp.b_in.len(),

@@ -3,6 +3,9 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+/// One matrix entry: (row, column, value).
+type Entry = (usize, usize, f64);
+
 /// `min ½ xᵀPx + qᵀx` s.t. equality rows `A_eq x = b_eq`, inequality rows `A_in x ≤ b_in`.
 #[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Qp {
@@ -57,37 +60,8 @@ impl Qp {
     /// and again with [`robust_settings`] when that fails.
     pub fn solve_to(&self, tol: f64) -> QpSolution {
         let n = self.n;
-        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-        for &(i, j, v) in &self.p {
-            debug_assert!(i <= j, "P must be upper triangular");
-            pi.push(i);
-            pj.push(j);
-            pv.push(v);
-        }
-        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
         let m_eq = self.b_eq.len();
-        let m_in = self.b_in.len();
-        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-        for &(r, c, v) in &self.eq {
-            ai.push(r);
-            aj.push(c);
-            av.push(v);
-        }
-        for &(r, c, v) in &self.ineq {
-            ai.push(m_eq + r);
-            aj.push(c);
-            av.push(v);
-        }
-        let a = CscMatrix::new_from_triplets(m_eq + m_in, n, ai, aj, av);
-        let mut b = self.b_eq.clone();
-        b.extend_from_slice(&self.b_in);
-        let mut cones = Vec::new();
-        if m_eq > 0 {
-            cones.push(SupportedConeT::ZeroConeT(m_eq));
-        }
-        if m_in > 0 {
-            cones.push(SupportedConeT::NonnegativeConeT(m_in));
-        }
+        let (p, a, b, cones) = self.clarabel_data();
         let first = solve_with(&p, &self.q, &a, &b, &cones, settings_at(tol), m_eq, n);
         if ok(first.status) {
             self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
@@ -103,6 +77,60 @@ impl Qp {
         second.first_status = Some(first.status);
         second.iterations += first.iterations;
         second
+    }
+}
+
+/// P, A, b and the cones, as Clarabel takes them.
+pub type ClarabelData = (
+    CscMatrix<f64>,
+    CscMatrix<f64>,
+    Vec<f64>,
+    Vec<SupportedConeT<f64>>,
+);
+
+impl Qp {
+    /// The QP in Clarabel's form: P (upper triangle), A (equality rows, then inequality
+    /// rows), b, and the cones (zero, then nonnegative).
+    pub fn clarabel_data(
+        &self,
+    ) -> (
+        CscMatrix<f64>,
+        CscMatrix<f64>,
+        Vec<f64>,
+        Vec<SupportedConeT<f64>>,
+    ) {
+        let n = self.n;
+        let m_eq = self.b_eq.len();
+        let m_in = self.b_in.len();
+        let triplets = |parts: &[(&[Entry], usize)]| {
+            let (mut i, mut j, mut v) = (Vec::new(), Vec::new(), Vec::new());
+            for &(entries, offset) in parts {
+                for &(r, c, x) in entries {
+                    i.push(r + offset);
+                    j.push(c);
+                    v.push(x);
+                }
+            }
+            (i, j, v)
+        };
+        debug_assert!(
+            self.p.iter().all(|e| e.0 <= e.1),
+            "P must be upper triangular"
+        );
+        let (pi, pj, pv) = triplets(&[(&self.p, 0)]);
+        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let (ai, aj, av) = triplets(&[(&self.eq, 0), (&self.ineq, m_eq)]);
+        let a = CscMatrix::new_from_triplets(m_eq + m_in, n, ai, aj, av);
+        let mut b = self.b_eq.clone();
+        b.extend_from_slice(&self.b_in);
+        let mut cones = Vec::new();
+        if m_eq > 0 {
+            cones.push(SupportedConeT::ZeroConeT(m_eq));
+        }
+        if m_in > 0 {
+            cones.push(SupportedConeT::NonnegativeConeT(m_in));
+        }
+        (p, a, b, cones)
     }
 }
 
