@@ -544,6 +544,10 @@ impl Problem {
         }
         let mut lower = map.lower.clone();
         let mut upper = map.upper.clone();
+        for i in rest_implied_controls(&sc, &map) {
+            lower[i] = f64::NEG_INFINITY;
+            upper[i] = f64::INFINITY;
+        }
         lower.extend(aux_rows.iter().map(|&r| REMAINDER_FLOOR * rows[r].scale));
         upper.resize(map.len() + aux_rows.len(), f64::INFINITY);
         Ok(Problem {
@@ -1030,6 +1034,25 @@ fn boundary_points(sc: &Scenario, map: &ParamMap, k: usize) -> Vec<At> {
     } else {
         vec![end(k - 1), start(k)]
     }
+}
+
+/// The joint control points whose bounds the rest rows imply. At the motion's start
+/// (end) every joint is at rest, which makes its first (last) three control points equal
+/// (a clamped spline's velocity and acceleration there read only those; degree ≥ 3 is
+/// validated). The rows are linear in them where they hold, so every step keeps them,
+/// and the outer point's bound bounds the other two. Three copies of one bound, active
+/// together where a joint starts at its limit (step's right knee), made the QP's active
+/// set dependent with the two rest rows (`examples/qp_active_rank.rs`, session 12).
+fn rest_implied_controls(sc: &Scenario, map: &ParamMap) -> Vec<usize> {
+    let last = sc.phases.len() - 1;
+    let mut out = Vec::new();
+    for j in 0..sc.model.n_joints() {
+        let nc = map.phases[0].spline.n_control();
+        out.extend((1..3.min(nc - 1)).map(|c| map.joint(0, j, c)));
+        let nc = map.phases[last].spline.n_control();
+        out.extend((nc.saturating_sub(3).max(1)..nc - 1).map(|c| map.joint(last, j, c)));
+    }
+    out
 }
 
 fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {

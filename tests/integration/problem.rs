@@ -1116,3 +1116,45 @@ fn no_inequality_rows_that_can_be_active_together_are_dependent() {
         "{remainder_rows} {end_points}"
     );
 }
+
+/// At the motion's start and end the rest rows make a joint's three outer control
+/// points equal, so only the outermost keeps the joint's bounds (three copies of one
+/// bound, active together where a joint starts at its limit, were dependent with the
+/// rest rows). The rows must then really hold the inner two to it.
+#[test]
+fn rest_rows_hold_the_control_points_whose_bounds_they_imply() {
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let map = &pb.map;
+    let last = pb.sc.phases.len() - 1;
+    let nc = map.phases[last].spline.n_control();
+    let rest_rows: Vec<usize> = (0..pb.rows.len())
+        .filter(|&r| pb.rows[r].label.contains(" at rest at "))
+        .collect();
+    assert_eq!(rest_rows.len(), 4 * pb.sc.model.n_joints());
+    let mut p = random_p(&pb, 9);
+    for j in 0..pb.sc.model.n_joints() {
+        for (phase, outer, inner) in [(0, 0, [1, 2]), (last, nc - 1, [nc - 2, nc - 3])] {
+            let bounded = map.joint(phase, j, outer);
+            assert!(pb.lower()[bounded].is_finite() && pb.upper()[bounded].is_finite());
+            for c in inner {
+                let i = map.joint(phase, j, c);
+                assert!(pb.lower()[i] == f64::NEG_INFINITY && pb.upper()[i] == f64::INFINITY);
+                p[i] = p[bounded];
+            }
+        }
+    }
+    let rest = |p: &[f64]| -> f64 {
+        let ev = pb.evaluate(&pb.variables(p), false);
+        rest_rows
+            .iter()
+            .map(|&r| ev.values[r].abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(rest(&p) < 1e-9, "{}", rest(&p));
+    // Any inner point off the outer one breaks a rest row, in proportion.
+    for (phase, c) in [(0, 1), (0, 2), (last, nc - 2), (last, nc - 3)] {
+        let mut q = p.clone();
+        q[map.joint(phase, 1, c)] += 1e-3;
+        assert!(rest(&q) > 1e-4, "phase {phase} control {c}: {}", rest(&q));
+    }
+}
