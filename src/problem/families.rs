@@ -96,7 +96,7 @@ impl Continuous for TorqueLimits {
 /// Bernstein coefficients, which are linear, and for the remainder estimate, a norm; so
 /// it is not a row of its own. It was until session 12, and at a point with no force (a
 /// foot unloaded at lift-off) its three rows active on two unknowns made the QP's
-/// active set dependent (walk, `examples/qp_settings.rs`).
+/// active set dependent (walk, `examples/qp_active_rank.rs`).
 pub struct FrictionCone;
 
 impl Continuous for FrictionCone {
