@@ -375,6 +375,11 @@ pub struct PlanArgs {
     /// Clarabel's robust retry)
     #[arg(long, value_enum)]
     pub closure_anchor: Option<crate::model::scenario::ClosureAnchor>,
+    /// The least planned friction margin m in [0, 1): the plan keeps |f_t| ≤ (1 − m) μ f_n
+    /// at every stance point, so the replayed forces may err by that share of the cone
+    /// before a foot slips (default 0, the paper's cone)
+    #[arg(long, value_name = "M")]
+    pub friction_margin: Option<f64>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -396,6 +401,7 @@ impl PlanArgs {
             closure_tolerance: self.closure_tolerance,
             curvature: self.curvature,
             closure_anchor: self.closure_anchor,
+            friction_margin: self.friction_margin,
             ..Default::default()
         }
     }

@@ -66,6 +66,7 @@ pub struct PlannerFile {
     pub force_degree: Option<usize>,
     pub curvature: Option<Curvature>,
     pub closure_anchor: Option<ClosureAnchor>,
+    pub friction_margin: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -167,6 +168,10 @@ pub struct PlannerSettings {
     pub force_degree: usize,
     pub curvature: Curvature,
     pub closure_anchor: ClosureAnchor,
+    /// The least planned friction margin (DESIGN.md's `(μ f_n − |f_t|) / (μ f_n)`):
+    /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that
+    /// share before it slips. 0 is the paper's cone.
+    pub friction_margin: f64,
 }
 
 impl Default for PlannerSettings {
@@ -189,6 +194,7 @@ impl Default for PlannerSettings {
             force_degree: 3,
             curvature: Curvature::Auto,
             closure_anchor: ClosureAnchor::Centre,
+            friction_margin: 0.0,
         }
     }
 }
@@ -214,6 +220,7 @@ impl PlannerSettings {
             force_degree: Some(self.force_degree),
             curvature: Some(self.curvature),
             closure_anchor: Some(self.closure_anchor),
+            friction_margin: Some(self.friction_margin),
         }
     }
 
@@ -238,6 +245,7 @@ impl PlannerSettings {
             force_degree: p.force_degree.unwrap_or(d.force_degree),
             curvature: p.curvature.unwrap_or(d.curvature),
             closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
+            friction_margin: p.friction_margin.unwrap_or(d.friction_margin),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
         if !(1..=3).contains(&s.case) {
@@ -293,6 +301,18 @@ impl PlannerSettings {
             return Err(err(
                 "closure_tolerance",
                 format!("must be >= 0 (m, rad), got {}", s.closure_tolerance),
+            ));
+        }
+        finite(
+            file,
+            &format!("{prefix}friction_margin"),
+            &[s.friction_margin],
+        )?;
+        // Below 1 so the planned cone keeps an opening: its two rows then imply f_n ≥ 0.
+        if !(0.0..1.0).contains(&s.friction_margin) {
+            return Err(err(
+                "friction_margin",
+                format!("must be in [0, 1), got {}", s.friction_margin),
             ));
         }
         if !(3..=7).contains(&s.degree) {
@@ -639,6 +659,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         force_degree: o.force_degree.or(base.force_degree),
         curvature: o.curvature.or(base.curvature),
         closure_anchor: o.closure_anchor.or(base.closure_anchor),
+        friction_margin: o.friction_margin.or(base.friction_margin),
     }
 }
 

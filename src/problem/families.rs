@@ -91,8 +91,10 @@ impl Continuous for TorqueLimits {
     }
 }
 
-/// Coulomb friction at every stance point, `±f_t − μ f_n ≤ 0` (N). Unilateral contact
-/// `−f_n ≤ 0` is their sum over `2μ` (μ is validated positive), exactly for values and
+/// Coulomb friction at every stance point, `±f_t − μ' f_n ≤ 0` (N), with the planned
+/// `μ' = (1 − friction_margin) μ` (README, "friction_margin"). Unilateral contact
+/// `−f_n ≤ 0` is their sum over `2μ'` (μ' is positive: μ is validated positive and the
+/// margin below 1), exactly for values and
 /// Bernstein coefficients, which are linear, and for the remainder estimate, a norm; so
 /// it is not a row of its own. It was until session 12, and at a point with no force (a
 /// foot unloaded at lift-off) its three rows active on two unknowns made the QP's
@@ -122,7 +124,7 @@ impl Continuous for FrictionCone {
         m: &Motion<S, N>,
         out: &mut Vec<Taylor<S, N>>,
     ) {
-        let mu = sc.friction;
+        let mu = sc.friction * (1.0 - sc.planner.friction_margin);
         for p in &m.points {
             out.push(p.tangential - p.normal * mu);
             out.push(-p.tangential - p.normal * mu);

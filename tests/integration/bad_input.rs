@@ -418,6 +418,19 @@ fn bad_planner_setting() {
 }
 
 #[test]
+fn friction_margin_must_leave_a_cone() {
+    let d = broken("margin", WALK, |t| {
+        replace_once(t, "case = 3", "case = 3\nfriction_margin = 1.0")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["planner.friction_margin", "[0, 1)"],
+    );
+}
+
+#[test]
 fn missing_robot_file() {
     let d = broken("robot-path", WALK, |t| {
         replace_once(t, "robots/walker.toml", "robots/walkr.toml")

@@ -1158,3 +1158,56 @@ fn rest_rows_hold_the_control_points_whose_bounds_they_imply() {
         assert!(rest(&q) > 1e-4, "phase {phase} control {c}: {}", rest(&q));
     }
 }
+
+/// `friction_margin = m` plans in the cone narrowed to `(1 − m) μ`: at every instant the
+/// pair of cone functions of a point, `±f_t − μ' f_n`, keeps its difference `2 f_t` and
+/// scales its sum `−2 μ' f_n` by `1 − m` (the forces themselves do not depend on μ).
+#[test]
+fn friction_margin_narrows_the_planned_cone() {
+    let wide = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let narrow = Problem::new(scenario(
+        "walk",
+        PlannerFile {
+            friction_margin: Some(0.25),
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    let p = random_p(&wide, 7);
+    let mut pairs = 0;
+    for b in &wide.blocks {
+        let multicontact::problem::BlockKind::Interval { phase, interval } = b.kind else {
+            continue;
+        };
+        let functions = wide.inequality_function_rows(b);
+        let (s0, s1) = wide.map.phases[phase].spline.interval_bounds(interval);
+        for s in [s0, 0.5 * (s0 + s1), s1] {
+            let (gw, _) = at_instant(&wide, &p, phase, interval, s);
+            let (gn, _) = at_instant(&narrow, &p, phase, interval, s);
+            assert_eq!(gw.len(), gn.len());
+            for f in 0..gw.len() {
+                let info = &wide.rows[functions[f].start];
+                if info.family != Family::Friction || !info.label.contains("cone +") {
+                    continue;
+                }
+                // The "cone -" function of the same point follows its "cone +".
+                let (wp, wm, np, nm) = (gw[f], gw[f + 1], gn[f], gn[f + 1]);
+                let tol = 1e-9 * (1.0 + wp.abs() + wm.abs());
+                assert!(
+                    ((np - nm) - (wp - wm)).abs() <= tol,
+                    "{}: tangential force changed",
+                    info.label
+                );
+                assert!(
+                    ((np + nm) - 0.75 * (wp + wm)).abs() <= tol,
+                    "{}: sum {} against 0.75 × {}",
+                    info.label,
+                    np + nm,
+                    wp + wm
+                );
+                pairs += 1;
+            }
+        }
+    }
+    assert!(pairs > 100, "only {pairs} friction pairs checked");
+}
