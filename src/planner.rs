@@ -27,7 +27,8 @@ impl PlanResult {
 }
 
 /// Plans `sc` from the initial guess `init`, or from the parameters of the plan file
-/// `warm` (which must have been planned with the same phases and spline settings).
+/// `warm`, a log or plan file (which must have been planned with the same phases and
+/// spline settings).
 pub fn plan(
     sc: Scenario,
     init: Init,
@@ -38,7 +39,7 @@ pub fn plan(
     let x0 = match warm {
         None => problem.initial_guess(init),
         Some(path) => {
-            let (pf, _) = PlanFile::load(path)?;
+            let (pf, _) = crate::log::read::load_plan(path)?;
             let n = problem.n_params();
             if pf.parameters.len() != n {
                 return Err(crate::error::Error::input(

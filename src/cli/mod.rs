@@ -332,9 +332,10 @@ pub struct PlanArgs {
     /// Initial guess: the paper's all-zero one, or per-phase static postures
     #[arg(long, value_enum, default_value = "posture")]
     pub init: crate::problem::init::Init,
-    /// Start from a saved plan's parameters instead of --init (a plan file written with
-    /// `-o NAME.json`, of the same scenario with the same degree and continuity)
-    #[arg(long, value_name = "PLAN.json", conflicts_with = "init")]
+    /// Start from a saved plan's parameters instead of --init: a log written by `plan` or
+    /// `validate`, or a plan file written with `-o NAME.json`, of the same scenario with
+    /// the same degree and continuity
+    #[arg(long, value_name = "LOG|PLAN.json", conflicts_with = "init")]
     pub warm_start: Option<PathBuf>,
     /// Force weights: 1 uniform, 2 per body, 3 per point
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]

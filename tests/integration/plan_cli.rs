@@ -79,6 +79,40 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
         "warm start took {warm} iterations, cold {cold}"
     );
     assert!((w["cost"].as_f64().unwrap() - cost).abs() <= 1e-6 * cost);
+    // A log holds the same plan, so it warm-starts as well as the plan file does.
+    let log = dir.join("again.mcap");
+    let (code, _, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--warm-start",
+            out.to_str().unwrap(),
+            "-o",
+            log.to_str().unwrap(),
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let (code, stdout, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--warm-start",
+            log.to_str().unwrap(),
+            "-o",
+            dir.join("from-log.plan.json").to_str().unwrap(),
+            "--json",
+            "-",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let l: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(l["status"], "converged");
+    assert!(l["iterations"].as_u64().unwrap() * 2 <= cold);
+    assert!((l["cost"].as_f64().unwrap() - cost).abs() <= 1e-6 * cost);
     // A plan of other spline settings has another parameter count: bad input.
     let (code, _, err) = run(
         &[
