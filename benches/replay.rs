@@ -2,7 +2,9 @@
 //! per wall second) at 1 ms for each benchmark scenario: the whole motion, then every
 //! 0.2 s window and every phase, restarted from the plan. The plan is the posture
 //! initial guess (replay speed does not depend on whether the plan converged; the
-//! whole-motion replay stops where the robot falls).
+//! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
+//! default contact solve (16 Gauss-Seidel sweeps per substep, friction in the bias pass)
+//! and at Rapier's own (1 sweep, no bias friction), which the replay used until session 14.
 
 use multicontact::model::Scenario;
 use multicontact::problem::init::Init;
@@ -15,13 +17,25 @@ use std::time::Instant;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let settings = ReplaySettings::default();
-    let dt = settings.world.dt;
+    let default = ReplaySettings::default();
+    let mut rapier = default;
+    rapier.world.pgs_iterations = 1;
+    rapier.world.bias_friction = false;
     println!(
-        "{:<10} {:>9} {:>14} {:>14} {:>16} {:>14}",
-        "scenario", "duration", "whole steps", "whole (x RT)", "segment steps", "segments (x RT)"
+        "{:<10} {:>12} {:>9} {:>14} {:>14} {:>16} {:>14}",
+        "scenario",
+        "solve",
+        "duration",
+        "whole steps",
+        "whole (x RT)",
+        "segment steps",
+        "segments (x RT)"
     );
-    for name in ["cartwheel", "walk", "climb"] {
+    for (name, (label, settings)) in ["cartwheel", "walk", "climb"]
+        .into_iter()
+        .flat_map(|n| [(n, ("16 + bias", default)), (n, ("1 (Rapier)", rapier))])
+    {
+        let dt = settings.world.dt;
         let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
         let pb = Problem::new(sc).expect("problem");
         let p = pb.initial_guess(Init::Posture);
@@ -46,8 +60,9 @@ fn main() {
         }
         let seg_s = t.elapsed().as_secs_f64();
         println!(
-            "{:<10} {:>8.2}s {:>14} {:>13.1}x {:>16} {:>13.1}x",
+            "{:<10} {:>12} {:>8.2}s {:>14} {:>13.1}x {:>16} {:>13.1}x",
             name,
+            label,
             d,
             whole,
             whole as f64 * dt / whole_s,

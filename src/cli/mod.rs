@@ -125,6 +125,15 @@ pub struct ReplayArgs {
     /// Rapier solver iterations per step (num_solver_iterations, its substeps)
     #[arg(long, default_value_t = 2)]
     pub substeps: usize,
+    /// Projected Gauss-Seidel sweeps per substep of the contact and joint solve
+    /// (Rapier's num_internal_pgs_iterations; Rapier's default of 1 lets a loaded foot
+    /// slide by millimetres)
+    #[arg(long, value_name = "N", default_value_t = 16)]
+    pub pgs_iterations: usize,
+    /// Leave friction out of Rapier's penetration-correction pass (its default; the
+    /// replay's is to solve it there too, so that pass cannot slide a stance foot)
+    #[arg(long)]
+    pub no_bias_friction: bool,
     /// Natural frequency (Hz) of contacts with the surfaces: penetration ∝ 1/f²
     /// (Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s); at
     /// most substeps/dt, beyond which the contact solve rings
@@ -160,6 +169,7 @@ impl ReplayArgs {
     /// The settings as recorded in a log.
     pub fn describe(&self) -> serde_json::Value {
         serde_json::json!({"dt": self.dt, "substeps": self.substeps,
+            "pgs_iterations": self.pgs_iterations, "bias_friction": !self.no_bias_friction,
             "contact_frequency": self.contact_frequency, "segment": self.segment,
             "phases": !self.no_phases, "divergence_position": self.divergence_position,
             "divergence_angle": self.divergence_angle,
@@ -191,6 +201,9 @@ impl ReplayArgs {
         if self.substeps == 0 {
             return Err(Error::Usage("--substeps must be at least 1".into()));
         }
+        if self.pgs_iterations == 0 {
+            return Err(Error::Usage("--pgs-iterations must be at least 1".into()));
+        }
         let stiffest = self.substeps as f64 / self.dt;
         if self.contact_frequency > stiffest * (1.0 + 1e-9) {
             return Err(Error::Usage(format!(
@@ -210,6 +223,8 @@ impl ReplayArgs {
                 world: WorldSettings {
                     dt: self.dt,
                     substeps: self.substeps,
+                    pgs_iterations: self.pgs_iterations,
+                    bias_friction: !self.no_bias_friction,
                     contact_frequency: self.contact_frequency,
                     fixed_base: false,
                 },

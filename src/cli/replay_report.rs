@@ -53,7 +53,8 @@ pub fn metrics_json(r: &Replays) -> Value {
     Value::Object(m)
 }
 
-pub fn replay_json(r: &Replays, dt: f64, substeps: usize, tracking: bool) -> Value {
+pub fn replay_json(r: &Replays, w: &crate::sim::world::WorldSettings, tracking: bool) -> Value {
+    let dt = w.dt;
     let mut v = json!({
         "duration": r.duration,
         "steps": r.whole_run.steps.len(),
@@ -61,7 +62,9 @@ pub fn replay_json(r: &Replays, dt: f64, substeps: usize, tracking: bool) -> Val
         "seconds": r.seconds,
         "real_time_factor": r.real_time_factor(dt),
         "dt": dt,
-        "substeps": substeps,
+        "substeps": w.substeps,
+        "pgs_iterations": w.pgs_iterations,
+        "bias_friction": w.bias_friction,
         "mode": if tracking { "pd_tracking" } else { "open_loop" },
         "linearised": r.linearised,
         "segments": r.windows,

@@ -52,7 +52,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
         &mut log,
         r.duration,
         json!({"command": "simulate", "ended": ended, "status": pf.status, "metrics": metrics_json(&r),
-               "replay": replay_json(&r, w.dt, w.substeps, tracking)}),
+               "replay": replay_json(&r, &w, tracking)}),
     )?;
     let out = log.finish()?;
     if !quiet {
@@ -67,7 +67,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
                 "plan_file": args.plan.display().to_string(),
                 "plan_status": pf.status,
                 "log": out.display().to_string(),
-                "replay": replay_json(&r, w.dt, w.substeps, tracking),
+                "replay": replay_json(&r, &w, tracking),
                 "metrics": metrics_json(&r),
             }),
         )?;

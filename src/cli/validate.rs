@@ -166,7 +166,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
         results.push(json!({
             "scenario": name,
             "plan": plan_summary(&result),
-            "replay": replay_json(&r, w.dt, w.substeps, tracking),
+            "replay": replay_json(&r, &w, tracking),
             "metrics": metrics_json(&r),
             "thresholds": th,
             "verdict": verdict,

@@ -17,6 +17,15 @@ pub struct WorldSettings {
     pub dt: f64,
     /// Rapier's `num_solver_iterations` (its substeps).
     pub substeps: usize,
+    /// Projected Gauss-Seidel sweeps per substep (Rapier's
+    /// `num_internal_pgs_iterations`, default 1). One sweep leaves the coupled
+    /// contact-and-multibody solve far from converged: a loaded foot slid 3 mm in 0.1 s
+    /// with its force well inside the cone (README, "The replay").
+    pub pgs_iterations: usize,
+    /// Solve friction in the penetration-correction pass too (Rapier's
+    /// `friction_in_bias_pass`, default off): without it that pass moves a stance foot
+    /// tangentially unopposed.
+    pub bias_friction: bool,
     /// Natural frequency (Hz) of the contacts against static surfaces: penetration under
     /// a load scales as 1/f².
     pub contact_frequency: f64,
@@ -29,6 +38,8 @@ impl Default for WorldSettings {
         WorldSettings {
             dt: 1e-3,
             substeps: 2,
+            pgs_iterations: 16,
+            bias_friction: true,
             contact_frequency: 2000.0,
             fixed_base: false,
         }
@@ -100,6 +111,8 @@ impl World {
         let ip = &mut pw.integration_parameters;
         ip.dt = settings.dt;
         ip.num_solver_iterations = settings.substeps.max(1);
+        ip.num_internal_pgs_iterations = settings.pgs_iterations.max(1);
+        ip.friction_in_bias_pass = settings.bias_friction;
         ip.static_contact_softness.natural_frequency = settings.contact_frequency;
         // Clustering merges manifolds and recycling freezes contact anchors between full
         // updates: both trade accuracy for speed that a 2D robot does not need.

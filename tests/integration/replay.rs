@@ -225,13 +225,18 @@ fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
     // The plan is exact statics, so what drifts is the engine's first error (the
     // contact solve of a fresh world without warm start, and a 2 kHz contact's
     // compliance, g/ω² ≈ 6e-8 m) amplified by the unstable mode over 0.2 s
-    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad joints,
-    // 1.1e-6 m slip. The bounds allow about twice that; Rapier's default contact
-    // softness (60 Hz: 7e-4 m, 5e-4 m of slip) or a leftover joint damping break them.
+    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 2.5e-5 m, 4.0e-5 rad, 6.1e-4 rad joints
+    // (Rapier's one-sweep solve: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad). The bounds allow
+    // about three times that; Rapier's default contact softness (60 Hz: 7e-4 m) or a
+    // leftover joint damping break them.
     assert!(dp < 8e-5, "segment base drift {dp} m");
     assert!(da < 1.2e-4, "segment base angle drift {da} rad");
     assert!(dj < 2e-3, "segment joint drift {dj} rad");
-    assert!(slip < 3e-6, "slip {slip} m");
+    // A foot under a normal force inside its cone sticks: with the contact solve
+    // converged and friction in its bias pass too, the slip is round-off (2e-11 m).
+    // Rapier's one sweep without bias friction let it creep 1.1e-6 m here, and 3 mm in
+    // 0.1 s under step's loaded landing foot.
+    assert!(slip < 1e-8, "slip {slip} m");
     assert!(
         margin > 0.9,
         "a pure normal force stays inside the cone: {margin}"
