@@ -525,8 +525,30 @@ fn simulate_rejects_a_file_that_is_not_a_plan() {
 #[test]
 fn simulate_rejects_bad_replay_settings() {
     let dir = temp_dir("bad-dt");
+    // A valid plan, so that only the setting can be what is refused.
     let path = dir.join("x.plan.json");
-    std::fs::write(&path, "{}").unwrap();
-    let (code, _out, err) = run(&["simulate", path.to_str().unwrap(), "--dt", "-1"], &dir);
-    assert_eq!(code, 2, "stderr: {err}");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let (code, _out, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "-o",
+            path.to_str().unwrap(),
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    for (flag, value) in [
+        ("--dt", "-1"),
+        ("--substeps", "0"),
+        ("--pgs-iterations", "0"),
+        ("--contact-frequency", "1e9"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let (code, _out, err) = run(&["simulate", path.to_str().unwrap(), &arg], &dir);
+        assert_eq!(code, 2, "{flag} {value}: stderr: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(flag), "{flag}: {err}");
+    }
 }
