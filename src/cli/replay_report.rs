@@ -47,6 +47,8 @@ pub fn metrics_json(r: &Replays) -> Value {
             .map(|s| s.contacts.unplanned_steps)
             .sum::<usize>()),
     );
+    // Behind a simulated margin of −1: how long a stance body went without force.
+    m.insert("longest_unloaded_stance".into(), num(r.longest_unloaded()));
     if let Some(f) = r.feedback_ratio {
         m.insert("feedback_ratio".into(), num(f));
     }
@@ -123,6 +125,13 @@ pub fn print_report(
         "  max drift: base {:.3e} m, {:.3e} rad, joints {:.3e} rad",
         w.base_position, w.base_angle, w.joint
     );
+    let unloaded = r.longest_unloaded();
+    if unloaded > 0.0 {
+        println!(
+            "  segments: a stance body carried no simulated force for up to {:.1} ms at a stretch (margin −1)",
+            unloaded * 1e3
+        );
+    }
     if let Some(f) = r.feedback_ratio {
         println!("  feedback effort ratio (RMS feedback / RMS planned torque) {f:.3}");
     }

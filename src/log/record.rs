@@ -296,7 +296,8 @@ pub fn write_segments(
             &json!({"start": s.start, "end": s.end, "kind": if s.phase.is_some() { "phase" } else { "window" },
                     "base_position": s.base_position, "base_angle": s.base_angle, "joint": s.joint,
                     "slip": s.contacts.slip, "separation": s.contacts.separation,
-                    "min_simulated_margin": s.contacts.min_simulated_margin}),
+                    "min_simulated_margin": s.contacts.min_simulated_margin,
+                    "longest_unloaded": s.contacts.longest_unloaded}),
         )?;
     }
     Ok(())

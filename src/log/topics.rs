@@ -136,7 +136,8 @@ fn segments() -> Value {
         "multicontact.Segment",
         json!({"start": num(), "end": num(), "kind": {"enum": ["window", "phase"]},
                "base_position": num(), "base_angle": num(), "joint": num(),
-               "slip": num(), "separation": num(), "min_simulated_margin": num()}),
+               "slip": num(), "separation": num(), "min_simulated_margin": num(),
+               "longest_unloaded": num()}),
         &[
             "start",
             "end",

@@ -4,6 +4,7 @@
 
 use crate::sim::replay::{Run, Step};
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// When the whole-motion replay counts as diverged: base drift past either value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,24 +35,41 @@ pub struct ContactSummary {
     pub min_planned_margin: f64,
     /// Steps with a link touching a surface outside any planned stance.
     pub unplanned_steps: usize,
+    /// Longest time (s) a body in planned stance carried no simulated normal force
+    /// without a break: what stands behind a simulated margin of −1 (a foot landing a
+    /// few steps late reads −1 as much as one that never lands).
+    pub longest_unloaded: f64,
 }
 
-fn contact_summary(steps: &[Step]) -> ContactSummary {
+fn contact_summary(start: f64, steps: &[Step]) -> ContactSummary {
     let mut c = ContactSummary {
         slip: 0.0,
         separation: 0.0,
         min_simulated_margin: 1.0,
         min_planned_margin: 1.0,
         unplanned_steps: 0,
+        longest_unloaded: 0.0,
     };
+    // Per stance body: when its current unloaded run began. A step stands for the
+    // interval since the previous one (the replay's start for the first).
+    let mut unloaded_since: HashMap<usize, f64> = HashMap::new();
+    let mut previous_t = start;
     for s in steps {
+        unloaded_since.retain(|body, _| s.metrics.bodies.iter().any(|b| b.body == *body));
         for b in &s.metrics.bodies {
             c.slip = c.slip.max(b.slip);
             c.separation = c.separation.max(b.separation);
             c.min_simulated_margin = c.min_simulated_margin.min(b.simulated_margin);
+            if b.simulated[0] > 0.0 {
+                unloaded_since.remove(&b.body);
+            } else {
+                let since = *unloaded_since.entry(b.body).or_insert(previous_t);
+                c.longest_unloaded = c.longest_unloaded.max(s.t - since);
+            }
         }
         c.min_planned_margin = c.min_planned_margin.min(s.metrics.planned_point_margin);
         c.unplanned_steps += usize::from(!s.metrics.unplanned.is_empty());
+        previous_t = s.t;
     }
     c
 }
@@ -85,7 +103,7 @@ pub fn summarize_segment(run: &Run, phase: Option<usize>) -> SegmentSummary {
         base_position: p,
         base_angle: a,
         joint: j,
-        contacts: contact_summary(&run.steps),
+        contacts: contact_summary(run.start, &run.steps),
     }
 }
 
@@ -183,6 +201,87 @@ pub fn summarize_whole(run: &Run, div: Divergence) -> WholeSummary {
         final_joint: last.map_or(0.0, |s| s.metrics.joint),
         time_to_divergence: diverged,
         growth: fit_growth(&ts, &es, GROWTH_FIT_FLOOR, div.position),
-        contacts: contact_summary(&run.steps[..until]),
+        contacts: contact_summary(run.start, &run.steps[..until]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::step::{BodyMetrics, StepMetrics};
+
+    /// A step at `t` whose stance bodies carry the normal forces `normals` (body, N).
+    fn step(t: f64, normals: &[(usize, f64)]) -> Step {
+        let bodies = normals
+            .iter()
+            .map(|&(body, f)| BodyMetrics {
+                body,
+                slip: 0.0,
+                separation: 0.0,
+                simulated: [f, 0.0],
+                planned: [100.0, 0.0],
+                simulated_margin: crate::metrics::step::margin(1.0, f, 0.0),
+                planned_margin: 1.0,
+            })
+            .collect();
+        Step {
+            t,
+            phase: 0,
+            q: vec![],
+            qd: vec![],
+            tau: vec![],
+            feedback: vec![],
+            contacts: vec![],
+            metrics: StepMetrics {
+                base_position: 0.0,
+                base_angle: 0.0,
+                joint: 0.0,
+                joints: vec![],
+                bodies,
+                unplanned: vec![],
+                planned_point_margin: 1.0,
+            },
+        }
+    }
+
+    #[test]
+    fn longest_unloaded_is_the_longest_unbroken_run_per_body() {
+        let dt = 1e-3;
+        // Body 0: unloaded for steps 1-3 (3 ms), loaded, then unloaded for step 6 (1 ms).
+        // Body 1: enters stance at step 4 unloaded for 2 ms, then leaves stance while
+        // still unloaded; its run ends there and must not join a later one.
+        let forces: [&[(usize, f64)]; 9] = [
+            &[(0, 10.0)],
+            &[(0, 0.0)],
+            &[(0, 0.0)],
+            &[(0, 0.0)],
+            &[(0, 5.0), (1, 0.0)],
+            &[(0, 5.0), (1, 0.0)],
+            &[(0, 0.0)],
+            &[(0, 5.0)],
+            &[(0, 5.0), (1, 0.0)],
+        ];
+        let steps: Vec<Step> = forces
+            .iter()
+            .enumerate()
+            .map(|(k, f)| step(2.0 + (k + 1) as f64 * dt, f))
+            .collect();
+        let c = contact_summary(2.0, &steps);
+        assert!(
+            (c.longest_unloaded - 3e-3).abs() < 1e-12,
+            "{}",
+            c.longest_unloaded
+        );
+        assert_eq!(c.min_simulated_margin, -1.0);
+        // Unloaded from a replay's very first step: the run counts that step's interval
+        // from the replay's start.
+        let c = contact_summary(2.001, &steps[1..4]);
+        assert!(
+            (c.longest_unloaded - 3e-3).abs() < 1e-12,
+            "{}",
+            c.longest_unloaded
+        );
+        let loaded: Vec<Step> = (1..4).map(|k| step(k as f64 * dt, &[(0, 1.0)])).collect();
+        assert_eq!(contact_summary(0.0, &loaded).longest_unloaded, 0.0);
     }
 }

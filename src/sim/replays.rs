@@ -72,6 +72,13 @@ impl Replays {
             )
         })
     }
+    /// The longest time (s) a body in planned stance carried no force in any window.
+    pub fn longest_unloaded(&self) -> f64 {
+        self.windows
+            .iter()
+            .map(|s| s.contacts.longest_unloaded)
+            .fold(0.0, f64::max)
+    }
 }
 
 fn feedback_ratio(run: &Run) -> f64 {
