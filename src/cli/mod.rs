@@ -128,7 +128,7 @@ pub struct ReplayArgs {
     /// Projected Gauss-Seidel sweeps per substep of the contact and joint solve
     /// (Rapier's num_internal_pgs_iterations; Rapier's default of 1 lets a loaded foot
     /// slide by millimetres)
-    #[arg(long, value_name = "N", default_value_t = 16)]
+    #[arg(long, value_name = "N", default_value_t = crate::sim::world::WorldSettings::default().pgs_iterations)]
     pub pgs_iterations: usize,
     /// Leave friction out of Rapier's penetration-correction pass (its default; the
     /// replay's is to solve it there too, so that pass cannot slide a stance foot)
