@@ -110,6 +110,15 @@ pub enum TrackingMode {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FeedForwardMode {
+    /// The plan's torque at each step's start
+    Sampled,
+    /// Inverse dynamics at each plan sample with the engine's velocity and the
+    /// acceleration its discrete update must produce (and the start velocity to match)
+    Consistent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum StartVelocity {
     /// q̇(t₀) − dt/2·q̈(t₀): where a symplectic-Euler engine's velocity lives
     HalfStep,
@@ -120,10 +129,11 @@ pub enum StartVelocity {
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReplayArgs {
     /// Fixed step (s)
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = crate::sim::world::WorldSettings::default().dt)]
     pub dt: f64,
-    /// Rapier solver iterations per step (num_solver_iterations, its substeps)
-    #[arg(long, default_value_t = 2)]
+    /// Rapier solver iterations per step (num_solver_iterations, its substeps); with a
+    /// fixed step, more substeps drifted more on every benchmark plan measured
+    #[arg(long, default_value_t = crate::sim::world::WorldSettings::default().substeps)]
     pub substeps: usize,
     /// Projected Gauss-Seidel sweeps per substep of the contact and joint solve
     /// (Rapier's num_internal_pgs_iterations; Rapier's default of 1 lets a loaded foot
@@ -137,7 +147,7 @@ pub struct ReplayArgs {
     /// Natural frequency (Hz) of contacts with the surfaces: penetration ∝ 1/f²
     /// (Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s); at
     /// most substeps/dt, beyond which the contact solve rings
-    #[arg(long, default_value_t = 2000.0)]
+    #[arg(long, default_value_t = crate::sim::world::WorldSettings::default().contact_frequency)]
     pub contact_frequency: f64,
     /// Window length (s) of the segment replays
     #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
@@ -151,9 +161,12 @@ pub struct ReplayArgs {
     /// Base angle drift (rad) at which the whole-motion replay counts as diverged
     #[arg(long, default_value_t = 0.2)]
     pub divergence_angle: f64,
-    /// Initial velocity of every replay
+    /// Initial velocity of every replay (with --feed-forward sampled)
     #[arg(long, value_enum, default_value = "half-step")]
     pub start_velocity: StartVelocity,
+    /// Torque of each step: still open-loop either way (a function of the plan alone)
+    #[arg(long, value_enum, default_value = "sampled")]
+    pub feed_forward: FeedForwardMode,
     /// Add feedback (never the default; reported as such)
     #[arg(long, value_enum)]
     pub tracking: Option<TrackingMode>,
@@ -174,6 +187,7 @@ impl ReplayArgs {
             "phases": !self.no_phases, "divergence_position": self.divergence_position,
             "divergence_angle": self.divergence_angle,
             "start_velocity": format!("{:?}", self.start_velocity),
+            "feed_forward": format!("{:?}", self.feed_forward),
             "tracking": self.tracking.map_or("none".to_string(), |_| format!("pd kp={} kd={}", self.kp, self.kd))})
     }
 
@@ -229,6 +243,10 @@ impl ReplayArgs {
                     fixed_base: false,
                 },
                 half_step_velocity: self.start_velocity == StartVelocity::HalfStep,
+                feed_forward: match self.feed_forward {
+                    FeedForwardMode::Sampled => crate::sim::feedforward::FeedForward::Sampled,
+                    FeedForwardMode::Consistent => crate::sim::feedforward::FeedForward::Consistent,
+                },
                 tracking: self.tracking.map(|_| Tracking {
                     kp: self.kp,
                     kd: self.kd,

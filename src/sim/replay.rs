@@ -2,6 +2,7 @@
 //! the plan's joint torques at every step, with no feedback of any kind (unless PD
 //! tracking is asked for, which is labelled as such everywhere).
 
+use super::feedforward::{consistent_torque, start_velocity, FeedForward};
 use super::reference::{Reference, Sample};
 use super::world::{SimContact, World, WorldSettings};
 use crate::metrics::step::{step_metrics, StanceTracker, StepMetrics};
@@ -20,6 +21,9 @@ pub struct ReplaySettings {
     /// Start from `q̇(t₀) − dt/2·q̈(t₀)`: a symplectic-Euler engine's velocities live
     /// half a step behind its positions.
     pub half_step_velocity: bool,
+    /// The plan's torque sampled at each step's start, or the discretisation-consistent
+    /// one (which also sets the start velocity: `half_step_velocity` is then unused).
+    pub feed_forward: FeedForward,
     pub tracking: Option<Tracking>,
     /// The whole-motion replay stops once the robot has clearly fallen: base drift past
     /// this distance (m) or angle (rad).
@@ -32,6 +36,7 @@ impl Default for ReplaySettings {
         ReplaySettings {
             world: WorldSettings::default(),
             half_step_velocity: true,
+            feed_forward: FeedForward::Sampled,
             tracking: None,
             fall_position: 0.5,
             fall_angle: 1.0,
@@ -85,7 +90,11 @@ pub fn replay(
     let mut ws = Workspace::<f64>::new(model);
     let dt = settings.world.dt;
     let first = reference.sample(t0);
-    let qd0: Vec<f64> = if settings.half_step_velocity {
+    let consistent = settings.feed_forward == FeedForward::Consistent;
+    let mut ws_ff = Workspace::<f64>::new(model);
+    let qd0: Vec<f64> = if consistent {
+        start_velocity(reference, t0, dt)
+    } else if settings.half_step_velocity {
         first
             .qd
             .iter()
@@ -108,6 +117,10 @@ pub fn replay(
     let (mut q, mut qd) = (current.q.clone(), qd0);
     for k in 0..n {
         let mut tau = current.tau.clone();
+        if consistent {
+            let tk = t0 + k as f64 * dt;
+            consistent_torque(reference, &mut ws_ff, tk, dt, &mut tau);
+        }
         let mut feedback = vec![0.0; tau.len()];
         if let Some(pd) = settings.tracking {
             for j in 0..tau.len() {

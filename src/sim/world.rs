@@ -15,7 +15,10 @@ use std::collections::HashMap;
 pub struct WorldSettings {
     /// Fixed step (s).
     pub dt: f64,
-    /// Rapier's `num_solver_iterations` (its substeps).
+    /// Rapier's `num_solver_iterations` (its substeps). One by default: at a fixed step,
+    /// every further substep made walk's and step's segment drift worse (1 ms: walk
+    /// 0.84, 1.37 and 1.81 mm with 1, 2 and 3; README, "The replay", session 15),
+    /// though they allow stiffer contacts.
     pub substeps: usize,
     /// Projected Gauss-Seidel sweeps per substep (Rapier's
     /// `num_internal_pgs_iterations`, default 1). One sweep leaves the coupled
@@ -27,7 +30,8 @@ pub struct WorldSettings {
     /// tangentially unopposed.
     pub bias_friction: bool,
     /// Natural frequency (Hz) of the contacts against static surfaces: penetration under
-    /// a load scales as 1/f².
+    /// a load scales as 1/f². At most `substeps / dt`, beyond which the solve rings; the
+    /// default is that limit for one substep of 1 ms.
     pub contact_frequency: f64,
     /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
     pub fixed_base: bool,
@@ -37,10 +41,10 @@ impl Default for WorldSettings {
     fn default() -> Self {
         WorldSettings {
             dt: 1e-3,
-            substeps: 2,
+            substeps: 1,
             pgs_iterations: 16,
             bias_friction: true,
-            contact_frequency: 2000.0,
+            contact_frequency: 1000.0,
             fixed_base: false,
         }
     }

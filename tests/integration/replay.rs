@@ -89,14 +89,16 @@ fn momentum_of(m: &Model, q: &[f64], qd: &[f64]) -> [f64; 3] {
     [p[0], p[1], l + q[0] * p[1] - q[1] * p[0]]
 }
 
-/// Free flight without gravity or torque, Rapier (1 ms, 4 substeps) against RK4 at
+/// Free flight without gravity or torque, Rapier (1 ms, 2 substeps) against RK4 at
 /// 0.1 ms: the engine is first order, so its error after T = 0.5 s scales as dt.
 fn free_flight_error(dt: f64) -> (f64, f64) {
     let m = robot("climber").with_gravity(0.0);
     let mut rng = Rng::new(11);
     let (q0, qd0) = random_state(&m, &mut rng, 1.0);
+    // Two substeps: the bound below is for an integration step of dt/2.
     let settings = WorldSettings {
         dt,
+        substeps: 2,
         ..Default::default()
     };
     let mut w = world(&m, settings);
@@ -202,13 +204,16 @@ fn standing_plan() -> multicontact::problem::Problem {
     multicontact::problem::Problem::new(sc).unwrap()
 }
 
-#[test]
-fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
+/// Replays the standing plan under `world` and checks its segments against bounds for a
+/// contact of `world.contact_frequency`.
+fn standing_still_holds(world: WorldSettings) {
     use multicontact::problem::init::Init;
     use multicontact::sim::replays::{run_replays, ReplayPlan};
     let problem = standing_plan();
     let p = problem.initial_guess(Init::Posture);
-    let r = run_replays(&problem, &p, &ReplayPlan::default(), |_, _, _| {});
+    let mut plan = ReplayPlan::default();
+    plan.settings.world = world;
+    let r = run_replays(&problem, &p, &plan, |_, _, _| {});
     let (dp, da, dj) = r.segment_drift();
     let slip = r.windows.iter().fold(0.0f64, |a, s| a.max(s.contacts.slip));
     let margin = r
@@ -217,21 +222,25 @@ fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
         .fold(1.0f64, |a, s| a.min(s.contacts.min_simulated_margin));
     let lambda = r.whole.growth.expect("a growth fit").rate;
     let model = r.linearised[0].rate;
+    let f = world.contact_frequency;
     eprintln!(
-        "standing: segment drift {dp:.2e} m {da:.2e} rad joints {dj:.2e} rad, slip {slip:.2e} m, \
-         margin {margin:.3}, λ fit {lambda:.2} vs linearised {model:.2} 1/s, diverged at {:?}",
-        r.whole.time_to_divergence
+        "standing ({} substeps, {f} Hz): segment drift {dp:.2e} m {da:.2e} rad joints {dj:.2e} rad, \
+         slip {slip:.2e} m, margin {margin:.3}, λ fit {lambda:.2} vs linearised {model:.2} 1/s, \
+         diverged at {:?}",
+        world.substeps, r.whole.time_to_divergence
     );
     // The plan is exact statics, so what drifts is the engine's first error (the
-    // contact solve of a fresh world without warm start, and a 2 kHz contact's
-    // compliance, g/ω² ≈ 6e-8 m) amplified by the unstable mode over 0.2 s
-    // (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured: 2.5e-5 m, 4.0e-5 rad, 6.1e-4 rad joints
-    // (Rapier's one-sweep solve: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad). The bounds allow
-    // about three times that; Rapier's default contact softness (60 Hz: 7e-4 m) or a
-    // leftover joint damping break them.
-    assert!(dp < 8e-5, "segment base drift {dp} m");
-    assert!(da < 1.2e-4, "segment base angle drift {da} rad");
-    assert!(dj < 2e-3, "segment joint drift {dj} rad");
+    // contact solve of a fresh world without warm start, and the contact's compliance,
+    // g/ω²: 6e-8 m at 2 kHz) amplified by the unstable mode over 0.2 s (e^{0.2 λ} ≈ 200
+    // at λ ≈ 26/s). Measured at 2 kHz (2 substeps): 2.5e-5 m, 4.0e-5 rad, 6.1e-4 rad
+    // joints (Rapier's one-sweep solve: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad); the bounds
+    // allow about three times that. The compliance, and with it the drift, scales as
+    // 1/f²: at the default 1 kHz (1 substep) 9.9e-5 m, 1.6e-4 rad, 2.4e-3 rad. Rapier's
+    // default softness (60 Hz: 7e-4 m) or a leftover joint damping break them.
+    let scale = (2000.0 / f).powi(2);
+    assert!(dp < 8e-5 * scale, "segment base drift {dp} m");
+    assert!(da < 1.2e-4 * scale, "segment base angle drift {da} rad");
+    assert!(dj < 2e-3 * scale, "segment joint drift {dj} rad");
     // A foot under a normal force inside its cone sticks: with the contact solve
     // converged and friction in its bias pass too, the slip is round-off (2e-11 m).
     // Rapier's one sweep without bias friction let it creep 1.1e-6 m here, and 3 mm in
@@ -250,4 +259,73 @@ fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
         (lambda - model).abs() < 0.2 * model,
         "λ {lambda} vs linearised {model}"
     );
+}
+
+#[test]
+fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
+    // The defaults (1 substep, 1 kHz), and the stiffer 2 kHz contact that 2 substeps allow.
+    standing_still_holds(WorldSettings::default());
+    standing_still_holds(WorldSettings {
+        substeps: 2,
+        contact_frequency: 2000.0,
+        ..Default::default()
+    });
+}
+
+#[test]
+fn consistent_feed_forward_is_the_sampled_torque_to_first_order() {
+    use multicontact::problem::init::Init;
+    use multicontact::sim::feedforward::consistent_torque;
+    use multicontact::sim::reference::Reference;
+    let problem = standing_plan();
+    let mut p = problem.initial_guess(Init::Posture);
+    let m = problem.sc.model.clone();
+    let mut ws = Workspace::new(&m);
+    let n = m.n_joints();
+    let mut tau = vec![0.0; n];
+    // Statics: every difference of a constant plan is zero up to round-off (1e-16 of
+    // the coordinates over h² = 1e-6 s²: 1e-10 rad/s², some 1e-8 N m), so the
+    // consistent torque is the plan's own.
+    {
+        let mut r = Reference::new(&problem, &p);
+        let t = 0.37;
+        let want = r.sample(t).tau;
+        consistent_torque(&mut r, &mut ws, t, 1e-3, &mut tau);
+        for j in 0..n {
+            assert!(
+                (tau[j] - want[j]).abs() < 1e-7,
+                "joint {j}: {} vs {}",
+                tau[j],
+                want[j]
+            );
+        }
+    }
+    // Swing the free leg and bend the stance knee: the difference from the sampled
+    // torque is O(h) (one-sided velocity, the engine's Coriolis at v⁺), so it halves
+    // with h; a wrong base conversion or force correction leaves an O(1) part.
+    let layout = &problem.map;
+    let nc = layout.phases[0].spline.n_control();
+    for j in 0..n {
+        for c in 1..nc - 1 {
+            p[layout.joint(0, j, c)] += 0.15 * ((j + 2 * c) as f64).sin();
+        }
+    }
+    let mut r = Reference::new(&problem, &p);
+    let mut gap = |h: f64| {
+        let mut worst = 0.0f64;
+        for k in 1..20 {
+            let t = 0.05 * k as f64;
+            let want = r.sample(t).tau;
+            consistent_torque(&mut r, &mut ws, t, h, &mut tau);
+            for j in 0..n {
+                worst = worst.max((tau[j] - want[j]).abs());
+            }
+        }
+        worst
+    };
+    let (g1, g2, g4) = (gap(1e-3), gap(5e-4), gap(2.5e-4));
+    eprintln!("consistent - sampled torque: {g1:.3e} / {g2:.3e} / {g4:.3e} N m (1, 0.5, 0.25 ms)");
+    assert!(g1 > 1e-6, "a moving plan's consistent torque differs: {g1}");
+    assert!((g1 / g2 - 2.0).abs() < 0.2, "ratio {}", g1 / g2);
+    assert!((g2 / g4 - 2.0).abs() < 0.2, "ratio {}", g2 / g4);
 }
