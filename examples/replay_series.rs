@@ -1,12 +1,12 @@
 //! Prints the drift series of a plan's open-loop replay for inspection:
-//! `cargo run --release --example replay_series -- PLAN.json [T0 T1 [EVERY]]`.
+//! `cargo run --release --example replay_series -- PLAN [T0 T1 [EVERY]]` (PLAN: a plan
+//! file or a log of `plan`/`validate`).
 //! Without a window, the whole motion (stopping at a fall), every 10th step; with one,
 //! a segment restarted from the plan at T0, with the phase, per stance body the
 //! simulated and planned normal force and slip, and any unplanned contact.
-//! `replay_series PLAN.json unloaded [WINDOW]`: every 0.2 s (or WINDOW) segment replay,
+//! `replay_series PLAN unloaded [WINDOW]`: every 0.2 s (or WINDOW) segment replay,
 //! printing each step where a body in planned stance carries no simulated normal force
 //! (DESIGN.md's margin −1), with the time since its phase began and its separation.
-use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
 use multicontact::sim::reference::Reference;
 use multicontact::sim::replay::{replay, ReplaySettings};
@@ -14,8 +14,8 @@ use multicontact::sim::world::World;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let path = args.get(1).expect("PLAN.json");
-    let (pf, sc) = PlanFile::load(std::path::Path::new(path)).expect("plan");
+    let path = args.get(1).expect("PLAN");
+    let (pf, sc) = multicontact::log::read::load_plan(std::path::Path::new(path)).expect("plan");
     let problem = Problem::new(sc).expect("problem");
     let mut r = Reference::new(&problem, &pf.parameters);
     let sc = &problem.sc;

@@ -55,7 +55,9 @@ pub fn metrics_json(r: &Replays) -> Value {
     Value::Object(m)
 }
 
-pub fn replay_json(r: &Replays, w: &crate::sim::world::WorldSettings, tracking: bool) -> Value {
+pub fn replay_json(r: &Replays, settings: &crate::sim::replay::ReplaySettings) -> Value {
+    let w = &settings.world;
+    let tracking = settings.tracking.is_some();
     let dt = w.dt;
     let mut v = json!({
         "duration": r.duration,
@@ -68,6 +70,7 @@ pub fn replay_json(r: &Replays, w: &crate::sim::world::WorldSettings, tracking: 
         "pgs_iterations": w.pgs_iterations,
         "bias_friction": w.bias_friction,
         "mode": if tracking { "pd_tracking" } else { "open_loop" },
+        "feed_forward": settings.feed_forward.name(),
         "linearised": r.linearised,
         "segments": r.windows,
         "phases": r.phases,
@@ -86,14 +89,16 @@ pub fn print_report(
     name: &str,
     r: &Replays,
     judged: Option<&[Judgement]>,
-    tracking: bool,
-    dt: f64,
+    settings: &crate::sim::replay::ReplaySettings,
 ) {
     let w = &r.whole;
-    let mode = if tracking {
-        "PD tracking (not open-loop)"
-    } else {
-        "open-loop"
+    let dt = settings.world.dt;
+    let mode = match (settings.tracking.is_some(), settings.feed_forward) {
+        (true, _) => "PD tracking (not open-loop)",
+        (false, crate::sim::feedforward::FeedForward::Sampled) => "open-loop",
+        (false, crate::sim::feedforward::FeedForward::Consistent) => {
+            "open-loop (consistent feed-forward)"
+        }
     };
     println!(
         "{name}: {mode} replay of {:.3} s, {} replays, {:.0}x real time",

@@ -34,7 +34,6 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
     });
     let mut log = Log::create(&out)?;
     let r = run_replays(&problem, &pf.parameters, &plan, super::progress_line(quiet));
-    let tracking = plan.settings.tracking.is_some();
     let w = plan.settings.world;
     let mut reference = Reference::new(&problem, &pf.parameters);
     let settings = json!({"planner": problem.sc.planner, "replay": args.replay.describe(),
@@ -52,14 +51,13 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
         &mut log,
         r.duration,
         json!({"command": "simulate", "ended": ended, "status": pf.status, "metrics": metrics_json(&r),
-               "replay": replay_json(&r, &w, tracking)}),
+               "replay": replay_json(&r, &plan.settings)}),
     )?;
     let out = log.finish()?;
     if !quiet {
-        print_report(&problem.sc.name, &r, None, tracking, plan.settings.world.dt);
+        print_report(&problem.sc.name, &r, None, &plan.settings);
     }
     if let Some(j) = &args.out.json {
-        let w = plan.settings.world;
         write_json(
             j,
             &json!({
@@ -67,7 +65,7 @@ pub fn run(args: &SimulateArgs) -> Result<i32, Error> {
                 "plan_file": args.plan.display().to_string(),
                 "plan_status": pf.status,
                 "log": out.display().to_string(),
-                "replay": replay_json(&r, &w, tracking),
+                "replay": replay_json(&r, &plan.settings),
                 "metrics": metrics_json(&r),
             }),
         )?;

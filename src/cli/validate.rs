@@ -100,7 +100,6 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             .iter()
             .map(|&m| judge(m, m.value(&r), limits[&m]))
             .collect();
-        let tracking = replay_plan.settings.tracking.is_some();
         if !quiet {
             println!(
                 "{name}: plan {} after {} iterations ({:.1} s)",
@@ -108,13 +107,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
                 result.solve.iterations,
                 result.solve.seconds,
             );
-            print_report(
-                &name,
-                &r,
-                Some(&judged),
-                tracking,
-                replay_plan.settings.world.dt,
-            );
+            print_report(&name, &r, Some(&judged), &replay_plan.settings);
         }
         let outcome = Outcome {
             name: name.clone(),
@@ -166,7 +159,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
         results.push(json!({
             "scenario": name,
             "plan": plan_summary(&result),
-            "replay": replay_json(&r, &w, tracking),
+            "replay": replay_json(&r, &replay_plan.settings),
             "metrics": metrics_json(&r),
             "thresholds": th,
             "verdict": verdict,
