@@ -3,8 +3,9 @@
 //! 0.2 s window and every phase, restarted from the plan. The plan is the posture
 //! initial guess (replay speed does not depend on whether the plan converged; the
 //! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
-//! default contact solve (16 Gauss-Seidel sweeps per substep, friction in the bias pass)
-//! and at Rapier's own (1 sweep, no bias friction), which the replay used until session 14.
+//! defaults (one substep, 1 kHz contacts, 16 Gauss-Seidel sweeps, friction in the bias
+//! pass), at session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of
+//! those (1 sweep, no bias friction), which the replay used until session 14.
 
 use multicontact::model::Scenario;
 use multicontact::problem::init::Init;
@@ -18,7 +19,10 @@ use std::time::Instant;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let default = ReplaySettings::default();
-    let mut rapier = default;
+    let mut two = default;
+    two.world.substeps = 2;
+    two.world.contact_frequency = 2000.0;
+    let mut rapier = two;
     rapier.world.pgs_iterations = 1;
     rapier.world.bias_friction = false;
     println!(
@@ -31,10 +35,13 @@ fn main() {
         "segment steps",
         "segments (x RT)"
     );
-    for (name, (label, settings)) in ["cartwheel", "walk", "climb"]
-        .into_iter()
-        .flat_map(|n| [(n, ("16 + bias", default)), (n, ("1 (Rapier)", rapier))])
-    {
+    for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
+        [
+            (n, ("1 substep", default)),
+            (n, ("2 substeps", two)),
+            (n, ("2, Rapier's", rapier)),
+        ]
+    }) {
         let dt = settings.world.dt;
         let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
         let pb = Problem::new(sc).expect("problem");
