@@ -150,16 +150,16 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = crate::sim::world::WorldSettings::default().contact_frequency)]
     pub contact_frequency: f64,
     /// Window length (s) of the segment replays
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
+    #[arg(long, value_name = "SECONDS", default_value_t = crate::sim::replays::ReplayPlan::default().segment)]
     pub segment: f64,
     /// Skip the per-phase segment replays
     #[arg(long)]
     pub no_phases: bool,
     /// Base drift (m) at which the whole-motion replay counts as diverged
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = crate::metrics::summary::Divergence::default().position)]
     pub divergence_position: f64,
     /// Base angle drift (rad) at which the whole-motion replay counts as diverged
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = crate::metrics::summary::Divergence::default().angle)]
     pub divergence_angle: f64,
     /// Initial velocity of every replay (with --feed-forward sampled)
     #[arg(long, value_enum, default_value = "half-step")]
