@@ -22,6 +22,7 @@
 //! on the simulated state: the replay stays open-loop.
 
 use super::reference::Reference;
+use super::world::{origin_velocity, rot};
 use crate::model::dynamics::rnea;
 use crate::model::kinematics::{cross, sub};
 use crate::model::{Model, Workspace};
@@ -48,16 +49,11 @@ impl FeedForward {
 /// Rapier's coordinates of model configuration `q`: the base's centre of mass instead
 /// of its frame origin.
 fn engine_coordinates(m: &Model, q: &[f64]) -> Vec<f64> {
-    let c = rotate(q[2], m.links[m.base].com);
+    let c = rot(q[2], m.links[m.base].com);
     let mut chi = q.to_vec();
     chi[0] += c[0];
     chi[1] += c[1];
     chi
-}
-
-fn rotate(a: f64, p: [f64; 2]) -> [f64; 2] {
-    let (s, c) = a.sin_cos();
-    [c * p[0] - s * p[1], s * p[0] + c * p[1]]
 }
 
 /// The plan's configuration at `t` in engine coordinates; outside the plan's span, its
@@ -77,17 +73,16 @@ fn chi_at(reference: &mut Reference, t: f64) -> Vec<f64> {
 /// Model-convention velocity at configuration `q` of engine velocity `v` (the inverse
 /// of what `World::set_state` does to a velocity).
 fn model_velocity(m: &Model, q: &[f64], v: &[f64]) -> Vec<f64> {
-    let c = rotate(q[2], m.links[m.base].com);
     let mut qd = v.to_vec();
-    qd[0] = v[0] + v[2] * c[1];
-    qd[1] = v[1] - v[2] * c[0];
+    let o = origin_velocity(q[2], m.links[m.base].com, [v[0], v[1], v[2]]);
+    qd[..2].copy_from_slice(&o);
     qd
 }
 
 /// Model-convention acceleration of engine acceleration `a` at `q` moving with `v`
 /// (engine coordinates): `p̈ = c̈ − α × Rc − ω × (ω × Rc)`.
 fn model_acceleration(m: &Model, q: &[f64], v: &[f64], a: &[f64]) -> Vec<f64> {
-    let c = rotate(q[2], m.links[m.base].com);
+    let c = rot(q[2], m.links[m.base].com);
     let (w, al) = (v[2], a[2]);
     let mut qdd = a.to_vec();
     qdd[0] = a[0] + al * c[1] + w * w * c[0];
@@ -116,17 +111,17 @@ pub fn consistent_torque(
     let prev = chi_at(reference, t - h);
     let next = chi_at(reference, t + h);
     let sample = reference.sample(t);
-    let m = reference.scenario().model.clone();
-    let now = engine_coordinates(&m, &sample.q);
+    let m = &reference.scenario().model;
+    let now = engine_coordinates(m, &sample.q);
     let n = now.len();
     let vp: Vec<f64> = (0..n).map(|i| (next[i] - now[i]) / h).collect();
     let a: Vec<f64> = (0..n)
         .map(|i| (next[i] - 2.0 * now[i] + prev[i]) / (h * h))
         .collect();
-    let qd = model_velocity(&m, &sample.q, &vp);
-    let qdd = model_acceleration(&m, &sample.q, &vp, &a);
+    let qd = model_velocity(m, &sample.q, &vp);
+    let qdd = model_acceleration(m, &sample.q, &vp, &a);
     let mut d = vec![0.0; n];
-    rnea(&m, ws, &sample.q, &qd, &qdd, &mut d);
+    rnea(m, ws, &sample.q, &qd, &qdd, &mut d);
 
     let pb = [sample.q[0], sample.q[1]];
     let mut forces: Vec<[f64; 2]> = sample.points.iter().map(|p| p.force).collect();

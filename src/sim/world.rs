@@ -98,9 +98,16 @@ fn v(p: [f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
 }
 
-fn rot(a: f64, p: [f64; 2]) -> [f64; 2] {
+pub(crate) fn rot(a: f64, p: [f64; 2]) -> [f64; 2] {
     let (s, c) = a.sin_cos();
     [c * p[0] - s * p[1], s * p[0] + c * p[1]]
+}
+
+/// The base frame origin's velocity given the velocity `v = (ẋ, ẏ, ω)` of the base's
+/// centre of mass `com` (base frame) at angle `theta`: `v_origin = v_com − ω × R com`.
+pub(crate) fn origin_velocity(theta: f64, com: [f64; 2], v: [f64; 3]) -> [f64; 2] {
+    let c = rot(theta, com);
+    [v[0] + v[2] * c[1], v[1] - v[2] * c[0]]
 }
 
 impl World {
@@ -308,10 +315,8 @@ impl World {
         let gv = mb.generalized_velocity();
         if !self.settings.fixed_base {
             let th = self.pw.bodies[self.root].position().rotation.angle();
-            let c = rot(th, self.base_com);
-            // v_origin = v_com − ω × R c
-            qd[0] = gv[0] + gv[2] * c[1];
-            qd[1] = gv[1] - gv[2] * c[0];
+            let o = origin_velocity(th, self.base_com, [gv[0], gv[1], gv[2]]);
+            qd[..2].copy_from_slice(&o);
             qd[2] = gv[2];
         }
         for j in 0..self.n_joints {
