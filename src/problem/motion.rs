@@ -10,7 +10,7 @@ use crate::model::dynamics::rnea;
 use crate::model::kinematics::{contact_frame, contact_point, cross, sub};
 use crate::model::scenario::{BaseMode, ForceMode, Scenario, Stance};
 use crate::model::stance_base::stance_base;
-use crate::model::Workspace;
+use crate::model::{Model, Workspace};
 use crate::scalar::{Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 
@@ -55,6 +55,28 @@ pub fn locals(sc: &Scenario, map: &ParamMap, at: At) -> Vec<usize> {
         }
     }
     v
+}
+
+/// E3: the joint torques `τ_j = D_{3+j} − Σ_c (p_c − p_j) × f_c` that inverse dynamics
+/// `D` and the contact forces `(body, position, force)` leave, each joint counting the
+/// points it supports; needs the kinematics of `D` in `ws`.
+pub fn joint_torques<S: Scalar>(
+    m: &Model,
+    ws: &Workspace<S>,
+    d: &[S],
+    points: impl Iterator<Item = (usize, [S; 2], [S; 2])> + Clone,
+    tau: &mut [S],
+) {
+    for (j, out) in tau.iter_mut().enumerate() {
+        let pj = ws.links[m.joints[j].child].pos;
+        let mut t = d[3 + j];
+        for (body, pos, force) in points.clone() {
+            if m.support[m.contacts[body].link].contains(&j) {
+                t -= cross(sub(pos, pj), force);
+            }
+        }
+        *out = t;
+    }
 }
 
 /// One contact point in stance.
@@ -174,17 +196,8 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
             ForceMode::Variables => self.variable_forces(sc, map, at, p),
         }
         // Contact point velocities never enter the forces; only their positions do.
-        for j in 0..m.n_joints() {
-            let mut t = self.d[3 + j];
-            let child = m.joints[j].child;
-            let pj = self.ws.links[child].pos;
-            for pf in &self.points {
-                if m.support[m.contacts[pf.body].link].contains(&j) {
-                    t -= cross(sub(pf.pos, pj), pf.force);
-                }
-            }
-            self.tau[j] = t;
-        }
+        let points = self.points.iter().map(|pf| (pf.body, pf.pos, pf.force));
+        joint_torques(m, &self.ws, &self.d, points, &mut self.tau);
     }
 
     fn stance_of(phase_stances: &[Stance], body: usize) -> &Stance {

@@ -26,7 +26,7 @@ use super::world::{origin_velocity, rot};
 use crate::model::dynamics::rnea;
 use crate::model::kinematics::{cross, sub};
 use crate::model::{Model, Workspace};
-use crate::problem::motion::solve3;
+use crate::problem::motion::{joint_torques, solve3};
 
 /// What each replay step applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -157,16 +157,12 @@ pub fn consistent_torque(
             f[1] += y[1] + arm[0] * y[2];
         }
     }
-    for (j, out) in tau.iter_mut().enumerate() {
-        let pj = ws.links[m.joints[j].child].pos;
-        let mut t = d[3 + j];
-        for (pf, f) in sample.points.iter().zip(&forces) {
-            if m.support[m.contacts[pf.body].link].contains(&j) {
-                t -= cross(sub(pf.pos, pj), *f);
-            }
-        }
-        *out = t;
-    }
+    let points = sample
+        .points
+        .iter()
+        .zip(&forces)
+        .map(|(pf, f)| (pf.body, pf.pos, *f));
+    joint_torques(m, ws, &d, points, tau);
 }
 
 #[cfg(test)]
