@@ -5,13 +5,16 @@
 //! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
 //! defaults (one substep, 1 kHz contacts, 16 Gauss-Seidel sweeps, friction in the bias
 //! pass), at session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of
-//! those (1 sweep, no bias friction), which the replay used until session 14.
+//! those (1 sweep, no bias friction), which the replay used until session 14. At the
+//! defaults it also times `run_replays`, the whole motion, windows and phases on one
+//! worker per core, as `simulate` and `validate` run them.
 
 use multicontact::model::Scenario;
 use multicontact::problem::init::Init;
 use multicontact::problem::Problem;
 use multicontact::sim::reference::Reference;
 use multicontact::sim::replay::{replay, windows, ReplaySettings};
+use multicontact::sim::replays::{run_replays, ReplayPlan};
 use multicontact::sim::world::World;
 use std::path::Path;
 use std::time::Instant;
@@ -26,14 +29,15 @@ fn main() {
     rapier.world.pgs_iterations = 1;
     rapier.world.bias_friction = false;
     println!(
-        "{:<10} {:>12} {:>9} {:>14} {:>14} {:>16} {:>14}",
+        "{:<10} {:>12} {:>9} {:>14} {:>14} {:>16} {:>15} {:>18}",
         "scenario",
         "solve",
         "duration",
         "whole steps",
         "whole (x RT)",
         "segment steps",
-        "segments (x RT)"
+        "segments (x RT)",
+        "all, cores (x RT)"
     );
     for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
         [
@@ -66,15 +70,23 @@ fn main() {
             seg += replay(&mut w, &mut r, a, b, &settings, false).steps.len();
         }
         let seg_s = t.elapsed().as_secs_f64();
+        let all = if settings == default {
+            let plan = ReplayPlan::default();
+            let r = run_replays(&pb, &p, &plan, |_, _, _| {});
+            format!("{:.1}x", r.real_time_factor(dt))
+        } else {
+            "-".into()
+        };
         println!(
-            "{:<10} {:>12} {:>8.2}s {:>14} {:>13.1}x {:>16} {:>13.1}x",
+            "{:<10} {:>12} {:>8.2}s {:>14} {:>13.1}x {:>16} {:>14.1}x {:>18}",
             name,
             label,
             d,
             whole,
             whole as f64 * dt / whole_s,
             seg,
-            seg as f64 * dt / seg_s
+            seg as f64 * dt / seg_s,
+            all
         );
     }
 }

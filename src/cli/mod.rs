@@ -176,6 +176,9 @@ pub struct ReplayArgs {
     /// PD damping (N m s/rad) with --tracking pd
     #[arg(long, default_value_t = 10.0)]
     pub kd: f64,
+    /// Worker threads for the replays (0: one per core); the results do not depend on it
+    #[arg(long, value_name = "N", default_value_t = crate::sim::replays::ReplayPlan::default().threads)]
+    pub threads: usize,
 }
 
 impl ReplayArgs {
@@ -259,6 +262,7 @@ impl ReplayArgs {
                 angle: self.divergence_angle,
             },
             phases: !self.no_phases,
+            threads: self.threads,
         })
     }
 }

@@ -11,6 +11,8 @@ use crate::metrics::summary::{
 };
 use crate::problem::Problem;
 use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
 use std::time::Instant;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,6 +23,9 @@ pub struct ReplayPlan {
     pub divergence: Divergence,
     /// Also replay every phase from its start.
     pub phases: bool,
+    /// Worker threads for the replays, which are independent (0: one per core). The
+    /// results do not depend on it: every replay has its own world and reference.
+    pub threads: usize,
 }
 
 impl Default for ReplayPlan {
@@ -30,6 +35,7 @@ impl Default for ReplayPlan {
             segment: 0.2,
             divergence: Divergence::default(),
             phases: true,
+            threads: 0,
         }
     }
 }
@@ -92,7 +98,24 @@ fn feedback_ratio(run: &Run) -> f64 {
     (fb / ff.max(1e-300)).sqrt()
 }
 
-/// Runs every replay; `progress(what, done, total)` after each one.
+/// One replay of [`run_replays`]: the whole motion, or a window or phase `[a, b]`.
+#[derive(Debug, Clone, Copy)]
+enum Job {
+    Whole,
+    Window(usize, f64, f64),
+    Phase(usize, f64, f64),
+}
+
+/// What a worker sends back: a segment is summarised where it ran, so that only the
+/// whole motion's steps are kept.
+enum Outcome {
+    Whole(Run),
+    Window(usize, SegmentSummary, usize),
+    Phase(usize, SegmentSummary, usize),
+}
+
+/// Runs every replay; `progress(what, done, total)` after each one. The replays run on
+/// `plan.threads` workers, the whole motion (the longest) first.
 pub fn run_replays(
     problem: &Problem,
     p: &[f64],
@@ -105,46 +128,106 @@ pub fn run_replays(
     let starts = reference.phase_starts().to_vec();
     let durs = reference.phase_durations().to_vec();
     let spans = windows(duration, plan.segment);
-    let total = 1 + spans.len() + if plan.phases { starts.len() } else { 0 };
-    let clock = Instant::now();
-    let mut steps = 0;
-    let fresh = || World::new(&sc.model, &sc.surfaces, sc.friction, plan.settings.world);
-
-    let whole_run = replay(
-        &mut fresh(),
-        &mut reference,
-        0.0,
-        duration,
-        &plan.settings,
-        true,
+    let mut jobs = vec![Job::Whole];
+    jobs.extend(
+        spans
+            .iter()
+            .enumerate()
+            .map(|(k, &(a, b))| Job::Window(k, a, b)),
     );
-    steps += whole_run.steps.len();
-    progress("whole motion", 1, total);
-    let whole = summarize_whole(&whole_run, plan.divergence);
-
-    let mut segs = Vec::with_capacity(spans.len());
-    for (k, &(a, b)) in spans.iter().enumerate() {
-        let run = replay(&mut fresh(), &mut reference, a, b, &plan.settings, false);
-        steps += run.steps.len();
-        segs.push(summarize_segment(&run, None));
-        progress("segments", 2 + k, total);
-    }
-    let mut phases = Vec::new();
     if plan.phases {
-        for (k, (&a, &d)) in starts.iter().zip(&durs).enumerate() {
-            let run = replay(
-                &mut fresh(),
-                &mut reference,
-                a,
-                a + d,
-                &plan.settings,
-                false,
-            );
-            steps += run.steps.len();
-            phases.push(summarize_segment(&run, Some(k)));
-            progress("phases", 2 + spans.len() + k, total);
-        }
+        jobs.extend(
+            starts
+                .iter()
+                .zip(&durs)
+                .enumerate()
+                .map(|(k, (&a, &d))| Job::Phase(k, a, a + d)),
+        );
     }
+    let total = jobs.len();
+    let threads = match plan.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .min(total);
+    let clock = Instant::now();
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel();
+    let mut whole_run = None;
+    let mut segs: Vec<Option<SegmentSummary>> = vec![None; spans.len()];
+    let mut phases: Vec<Option<SegmentSummary>> =
+        vec![None; if plan.phases { starts.len() } else { 0 }];
+    let mut steps = 0;
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let tx = tx.clone();
+            let (jobs, next) = (&jobs, &next);
+            scope.spawn(move || {
+                let mut reference = Reference::new(problem, p);
+                while let Some(&job) = jobs.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let mut world =
+                        World::new(&sc.model, &sc.surfaces, sc.friction, plan.settings.world);
+                    let outcome = match job {
+                        Job::Whole => Outcome::Whole(replay(
+                            &mut world,
+                            &mut reference,
+                            0.0,
+                            duration,
+                            &plan.settings,
+                            true,
+                        )),
+                        Job::Window(k, a, b) | Job::Phase(k, a, b) => {
+                            let run =
+                                replay(&mut world, &mut reference, a, b, &plan.settings, false);
+                            let n = run.steps.len();
+                            match job {
+                                Job::Window(..) => {
+                                    Outcome::Window(k, summarize_segment(&run, None), n)
+                                }
+                                _ => Outcome::Phase(k, summarize_segment(&run, Some(k)), n),
+                            }
+                        }
+                    };
+                    if tx.send(outcome).is_err() {
+                        return;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for (done, outcome) in rx.iter().enumerate() {
+            let what = match outcome {
+                Outcome::Whole(run) => {
+                    steps += run.steps.len();
+                    whole_run = Some(run);
+                    "whole motion"
+                }
+                Outcome::Window(k, s, n) => {
+                    steps += n;
+                    segs[k] = Some(s);
+                    "segments"
+                }
+                Outcome::Phase(k, s, n) => {
+                    steps += n;
+                    phases[k] = Some(s);
+                    "phases"
+                }
+            };
+            progress(what, done + 1, total);
+        }
+    });
+    // A worker that panicked has already propagated its panic out of the scope, so
+    // every job has its result here.
+    let whole_run = whole_run.expect("the whole-motion replay ran");
+    let whole = summarize_whole(&whole_run, plan.divergence);
+    let segs: Vec<SegmentSummary> = segs
+        .into_iter()
+        .map(|s| s.expect("every window ran"))
+        .collect();
+    let phases: Vec<SegmentSummary> = phases
+        .into_iter()
+        .map(|s| s.expect("every phase ran"))
+        .collect();
     let seconds = clock.elapsed().as_secs_f64();
     let linearised = starts
         .iter()

@@ -129,9 +129,8 @@ impl World {
         // updates: both trade accuracy for speed that a 2D robot does not need.
         ip.contact_clustering = false;
         ip.contact_recycling = false;
-        // Rapier corrects penetration only beyond this slop (default 5 mm): far more than
-        // the drift this replay must resolve.
-        ip.normalized_allowed_linear_error = 1e-4;
+        // No penetration slop to set: Rapier 0.36's contact bias has no deadzone (its
+        // `allowed_linear_error` is read only by CCD, which the replay does not use).
 
         let robot_groups =
             InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);

@@ -329,3 +329,79 @@ fn consistent_feed_forward_is_the_sampled_torque_to_first_order() {
     assert!((g1 / g2 - 2.0).abs() < 0.2, "ratio {}", g1 / g2);
     assert!((g2 / g4 - 2.0).abs() < 0.2, "ratio {}", g2 / g4);
 }
+
+#[test]
+fn replays_on_several_threads_give_the_serial_results_in_order() {
+    use multicontact::problem::init::Init;
+    use multicontact::sim::replays::{run_replays, ReplayPlan};
+    // A moving plan (the free leg swung, the stance knee bent), so that every window
+    // starts elsewhere and a result filed under the wrong window shows.
+    let problem = standing_plan();
+    let mut p = problem.initial_guess(Init::Posture);
+    let layout = &problem.map;
+    let nc = layout.phases[0].spline.n_control();
+    for j in 0..problem.sc.model.n_joints() {
+        for c in 1..nc - 1 {
+            p[layout.joint(0, j, c)] += 0.05 * ((j + 2 * c) as f64).sin();
+        }
+    }
+    let run = |threads: usize| {
+        let plan = ReplayPlan {
+            threads,
+            ..Default::default()
+        };
+        let mut seen = Vec::new();
+        let r = run_replays(&problem, &p, &plan, |what, done, total| {
+            seen.push((what.to_string(), done, total))
+        });
+        (r, seen)
+    };
+    let (serial, seen1) = run(1);
+    let (parallel, seen3) = run(3);
+    assert!(
+        serial.windows.len() >= 4,
+        "{} windows",
+        serial.windows.len()
+    );
+    let ends: Vec<f64> = serial.windows.iter().map(|s| s.base_position).collect();
+    assert!(
+        ends.windows(2).any(|w| w[0] != w[1]),
+        "the windows must differ for the order to be checked: {ends:?}"
+    );
+    // Each window as replayed on its own, outside `run_replays`.
+    {
+        use multicontact::metrics::summary::summarize_segment;
+        use multicontact::sim::reference::Reference;
+        use multicontact::sim::replay::{replay, windows};
+        let sc = &problem.sc;
+        let settings = ReplayPlan::default().settings;
+        let mut r = Reference::new(&problem, &p);
+        let alone: Vec<_> = windows(r.duration(), ReplayPlan::default().segment)
+            .into_iter()
+            .map(|(a, b)| {
+                let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
+                summarize_segment(&replay(&mut w, &mut r, a, b, &settings, false), None)
+            })
+            .collect();
+        assert_eq!(serial.windows, alone);
+    }
+    assert_eq!(serial.windows, parallel.windows);
+    assert_eq!(serial.phases, parallel.phases);
+    assert_eq!(serial.whole, parallel.whole);
+    assert_eq!(serial.steps, parallel.steps);
+    assert_eq!(serial.whole_run.steps.len(), parallel.whole_run.steps.len());
+    let (a, b) = (
+        serial.whole_run.last().unwrap(),
+        parallel.whole_run.last().unwrap(),
+    );
+    assert_eq!((a.t, &a.q, &a.qd), (b.t, &b.q, &b.qd));
+    // Progress counts every replay once, up to the total, whatever the order.
+    for seen in [&seen1, &seen3] {
+        let total = seen[0].2;
+        assert_eq!(seen.len(), total);
+        assert_eq!(
+            seen.iter().map(|s| s.1).collect::<Vec<_>>(),
+            (1..=total).collect::<Vec<_>>()
+        );
+    }
+}
