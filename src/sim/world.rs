@@ -129,8 +129,10 @@ impl World {
         // updates: both trade accuracy for speed that a 2D robot does not need.
         ip.contact_clustering = false;
         ip.contact_recycling = false;
-        // No penetration slop to set: Rapier 0.36's contact bias has no deadzone (its
-        // `allowed_linear_error` is read only by CCD, which the replay does not use).
+        // Rapier 0.36's contact bias has no deadzone: this slop is read only by the CCD
+        // that clamps fast bodies against the surfaces (the standoff it keeps, default
+        // 5 mm), which a falling robot in a whole-motion replay can trigger.
+        ip.normalized_allowed_linear_error = 1e-4;
 
         let robot_groups =
             InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);

@@ -161,29 +161,28 @@ fn relative_residual(r: &[f64], grad: &[f64], jl: &[f64]) -> f64 {
 pub(super) fn bound_multipliers<N: Nlp>(
     nlp: &N,
     cur: &Point,
-    qp: &Qp,
+    map: &RowMap,
     sol: &QpSolution,
     lo: &[f64],
     hi: &[f64],
     radius: f64,
 ) -> Vec<(f64, f64)> {
     let n = nlp.n();
-    // The bound rows are the QP's last 2n (see `build_qp`).
-    let first = qp.b_in.len() - 2 * n;
+    // A bound row the QP's screen left out did not bind: its multiplier is zero.
+    let z = |pos: usize| {
+        if pos == usize::MAX {
+            0.0
+        } else {
+            sol.z_in[pos]
+        }
+    };
     (0..n)
         .map(|i| {
             let r = radius * nlp.variable_scale(i);
             let (up, dn) = (hi[i] - cur.x[i], cur.x[i] - lo[i]);
-            let zu = if up <= r {
-                sol.z_in[first + 2 * i]
-            } else {
-                0.0
-            };
-            let zd = if dn <= r {
-                sol.z_in[first + 2 * i + 1]
-            } else {
-                0.0
-            };
+            let pos = map.bound_pos[i];
+            let zu = if up <= r { z(pos[0]) } else { 0.0 };
+            let zd = if dn <= r { z(pos[1]) } else { 0.0 };
             if zu >= zd {
                 (zu - zd, up.max(0.0))
             } else {

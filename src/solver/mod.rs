@@ -265,6 +265,16 @@ pub fn solve<N: Nlp>(
     use clarabel::solver::SolverStatus as S;
     let mut stalled = 0;
     let mut last_step = st.initial_radius;
+    // The last iteration in which a step QP's screen left out a row or bound that its
+    // step violated (see SCREEN): for STICKY iterations after that it starts in.
+    let mut missed_at = vec![usize::MAX; m];
+    let mut bound_missed_at = vec![usize::MAX; 2 * n];
+    let mut screen_paused_until = 0;
+    let recent = |at: &[usize], it: usize| -> Vec<bool> {
+        at.iter()
+            .map(|&a| a != usize::MAX && it - a <= STICKY)
+            .collect()
+    };
     let mut qp_tol = LOOSE_QP_TOL;
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
@@ -295,32 +305,92 @@ pub fn solve<N: Nlp>(
         // Rows far from active are left out of the QP (at radius 2 all 14 000 of walk's
         // were in, and a solve took 4 s); the reach is a few times the last step, and any
         // row left out that the step's linearisation violates is put back and re-solved.
+        // Rows are also screened by their value (see SCREEN); the rows and bounds the
+        // last iteration's steps violated start in, since active sets change slowly.
         let reach = radius.min((4.0 * last_step).max(1e-3));
-        let mut forced = vec![false; m];
+        let mut forced = recent(&missed_at, it);
+        let mut screen = Screen {
+            bounds: recent(&bound_missed_at, it),
+        };
+        let (started, started_bounds) = (forced.clone(), screen.bounds.clone());
+        let mut screened = it >= screen_paused_until;
         let (mut qp, mut map) = build_qp(
-            nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
+            nlp,
+            &cur,
+            &blocks,
+            &eq,
+            &scale,
+            &lo,
+            &hi,
+            radius,
+            mu,
+            reach,
+            &forced,
+            screened.then_some(&screen),
         );
         let t_solve = Instant::now();
         let mut sol = qp.solve_to(qp_tol);
-        for _ in 0..3 {
-            if !matches!(sol.status, S::Solved | S::AlmostSolved) {
-                break;
+        let mut solves = 1;
+        while solves < 4 && matches!(sol.status, S::Solved | S::AlmostSolved) {
+            let d = &sol.x[..n];
+            let mut missed = missed_rows(&cur, &map, d, &scale, &eq, &mut forced);
+            if screened {
+                missed += missed_bounds(
+                    &cur,
+                    &map,
+                    d,
+                    (&lo, &hi),
+                    |i| radius * nlp.variable_scale(i),
+                    &mut screen,
+                );
             }
-            let missed = missed_rows(&cur, &map, &sol.x[..n], &scale, &eq, &mut forced);
             if missed == 0 {
                 break;
             }
+            // A second miss means the step reaches far beyond the screen (cartwheel's
+            // first QPs, 1e4 from feasible, missed 3 443, 1 164, 199, 38 and 1 rows in
+            // turn: 22 s for one step): the screen is dropped for this QP and paused,
+            // leaving the rows by reach as before the screen.
+            if screened && solves >= MAX_SCREENED_SOLVES {
+                screened = false;
+                screen_paused_until = it + SCREEN_PAUSE;
+            }
             if trace() {
-                eprintln!("  {missed} rows left out were violated by the step; re-solving");
+                eprintln!(
+                    "  {missed} rows left out were violated by the step; re-solving{}",
+                    if screened { "" } else { " unscreened" }
+                );
             }
             (qp, map) = build_qp(
-                nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, &forced,
+                nlp,
+                &cur,
+                &blocks,
+                &eq,
+                &scale,
+                &lo,
+                &hi,
+                radius,
+                mu,
+                reach,
+                &forced,
+                screened.then_some(&screen),
             );
             sol = qp.solve_to(qp_tol);
+            solves += 1;
+        }
+        for (r, at) in missed_at.iter_mut().enumerate() {
+            if forced[r] && !started[r] {
+                *at = it;
+            }
+        }
+        for (k, at) in bound_missed_at.iter_mut().enumerate() {
+            if screen.bounds[k] && !started_bounds[k] {
+                *at = it;
+            }
         }
         if trace() {
             eprintln!(
-                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, solve {:.0} ms, {} ip iterations{}",
+                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, {solves} solves {:.0} ms, {} ip iterations{}",
                 qp.n,
                 qp.b_eq.len(),
                 qp.b_in.len(),
@@ -369,7 +439,7 @@ pub fn solve<N: Nlp>(
             .fold(0.0f64, f64::max);
         let pred = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
         // The KKT measures of the scaled NLP at the current point.
-        let bounds = kkt::bound_multipliers(nlp, &cur, &qp, &sol, &lo, &hi, radius);
+        let bounds = kkt::bound_multipliers(nlp, &cur, &map, &sol, &lo, &hi, radius);
         let (mut stationarity, mut complementarity) =
             kkt::qp_residuals(nlp, &cur, &lam, &bounds, &map, &scale, &eq);
         let settled = viol <= st.feasibility_tol
@@ -524,6 +594,7 @@ pub fn solve<N: Nlp>(
                             SOC_REACH.min(reach)
                         },
                         soc_forced,
+                        None,
                     );
                     (qp2.solve_to(qp_tol), map2)
                 };
@@ -683,6 +754,7 @@ pub fn solve<N: Nlp>(
                 st.max_penalty,
                 reach,
                 forced,
+                None,
             )
         };
         if cur_viol > st.feasibility_tol
@@ -925,6 +997,7 @@ fn restore<N: Nlp>(
             1e6,
             radius,
             &none,
+            None,
         );
         let sol = qp.solve();
         if !matches!(
@@ -1024,6 +1097,9 @@ struct RowMap {
     in_pos: Vec<usize>,
     /// Slack variable ranges in the QP's x.
     slacks: Range<usize>,
+    /// Each variable's upper and lower bound row among the QP's inequality rows
+    /// (`usize::MAX` when screened out).
+    bound_pos: Vec<[usize; 2]>,
 }
 
 impl RowMap {
@@ -1045,6 +1121,7 @@ fn build_qp<N: Nlp>(
     mu: f64,
     reach: f64,
     forced: &[bool],
+    screen: Option<&Screen>,
 ) -> (Qp, RowMap) {
     let n = nlp.n();
     // Row-wise Jacobian (scaled) and the rows a step of length `reach` could make active
@@ -1057,8 +1134,9 @@ fn build_qp<N: Nlp>(
     for &(r, c, v) in &cur.ev.jac {
         row_l1[r] += (v * scale[r]).abs() * var_scale[c];
     }
+    let within = |r: usize| screen.is_none_or(|_| cur.gs[r] > -SCREEN);
     let keep: Vec<bool> = (0..m)
-        .map(|r| eq[r] || forced[r] || cur.gs[r] + row_l1[r] * reach > -1e-9)
+        .map(|r| eq[r] || forced[r] || (within(r) && cur.gs[r] + row_l1[r] * reach > -1e-9))
         .collect();
     let rows: Vec<usize> = (0..m).filter(|&r| keep[r]).collect();
     let mut pos = vec![usize::MAX; m];
@@ -1168,21 +1246,24 @@ fn build_qp<N: Nlp>(
         b_in.push(0.0);
         nrow += 1;
     }
-    // Bounds and trust region on d.
+    // Bounds and trust region on d: with a screen, only those within SCREEN of binding
+    // (in their variable's scale) or forced.
+    let mut bound_pos = vec![[usize::MAX; 2]; n];
     for i in 0..n {
-        let r = radius * var_scale[i];
-        let up = (hi[i] - cur.x[i]).min(r);
-        let dn = (cur.x[i] - lo[i]).min(r);
-        qp.ineq.push((nrow, i, 1.0));
-        b_in.push(up.max(0.0));
-        nrow += 1;
-        qp.ineq.push((nrow, i, -1.0));
-        b_in.push(dn.max(0.0));
-        nrow += 1;
+        let room = bound_room(cur, lo, hi, radius * var_scale[i], i);
+        for (side, (sign, b)) in [(1.0, room[0]), (-1.0, room[1])].into_iter().enumerate() {
+            let kept = screen.is_none_or(|sc| sc.bounds[2 * i + side] || b < SCREEN * var_scale[i]);
+            if kept {
+                qp.ineq.push((nrow, i, sign));
+                b_in.push(b);
+                bound_pos[i][side] = nrow;
+                nrow += 1;
+            }
+        }
     }
     qp.b_in = b_in;
     if qp::dumping() {
-        label_qp(nlp, &mut qp, &rows, &elastic, n);
+        label_qp(nlp, &mut qp, &rows, &elastic, n, &bound_pos);
     }
     (
         qp,
@@ -1191,13 +1272,53 @@ fn build_qp<N: Nlp>(
             eq_pos,
             in_pos,
             slacks: n..nv,
+            bound_pos,
         },
     )
 }
 
+/// How far variable `i` may move up and down in the QP: to its bound, and at most
+/// `region` (never negative).
+fn bound_room(cur: &Point, lo: &[f64], hi: &[f64], region: f64, i: usize) -> [f64; 2] {
+    [
+        (hi[i] - cur.x[i]).min(region).max(0.0),
+        (cur.x[i] - lo[i]).min(region).max(0.0),
+    ]
+}
+
+/// The step QP's screen: rows (scaled) more than this from holding are left out, and
+/// bound or region rows with more room than this in their variable's scale, unless a
+/// solve's step violated them. On walk's QPs, 18 272 inequality rows of which about
+/// 650 were active, the first solve then had 4 333 rows and took 26 interior-point
+/// iterations against 53 (1.0 s against 5.6 s in Clarabel 0.11.1), and two re-solves
+/// with the violated rows put back gave the full QP's solution.
+const SCREEN: f64 = 1e-2;
+
+/// Screened solves of one step QP before the screen is dropped for it, and the
+/// iterations it then stays off.
+const MAX_SCREENED_SOLVES: usize = 2;
+const SCREEN_PAUSE: usize = 10;
+
+/// Iterations for which a row or bound that a step violated from outside the screen
+/// starts in the next step QPs.
+const STICKY: usize = 5;
+
+/// The bound and region rows a step QP must keep (upper, lower per variable) because an
+/// earlier solve's step violated them (see [`SCREEN`]).
+struct Screen {
+    bounds: Vec<bool>,
+}
+
 /// Names the rows and variables of a QP from [`build_qp`] in its own order: the kept
 /// rows, the slacks' sign rows, then each variable's upper and lower bound row.
-fn label_qp<N: Nlp>(nlp: &N, qp: &mut Qp, rows: &[usize], elastic: &[bool], n: usize) {
+fn label_qp<N: Nlp>(
+    nlp: &N,
+    qp: &mut Qp,
+    rows: &[usize],
+    elastic: &[bool],
+    n: usize,
+    bound_pos: &[[usize; 2]],
+) {
     let eq = |r: usize| nlp.is_equality(r);
     qp.eq_labels = rows
         .iter()
@@ -1222,11 +1343,38 @@ fn label_qp<N: Nlp>(nlp: &N, qp: &mut Qp, rows: &[usize], elastic: &[bool], n: u
         let v = qp.var_labels[k].clone();
         qp.in_labels.push(format!("{v} >= 0"));
     }
-    for i in 0..n {
+    for (i, pos) in bound_pos.iter().enumerate() {
         let v = &qp.var_labels[i];
-        qp.in_labels.push(format!("upper bound of {v}"));
-        qp.in_labels.push(format!("lower bound of {v}"));
+        if pos[0] != usize::MAX {
+            qp.in_labels.push(format!("upper bound of {v}"));
+        }
+        if pos[1] != usize::MAX {
+            qp.in_labels.push(format!("lower bound of {v}"));
+        }
     }
+}
+
+/// Marks in `screen` the bound and region rows left out of the QP that the step `d`
+/// violates, and counts them.
+fn missed_bounds(
+    cur: &Point,
+    map: &RowMap,
+    d: &[f64],
+    (lo, hi): (&[f64], &[f64]),
+    region: impl Fn(usize) -> f64,
+    screen: &mut Screen,
+) -> usize {
+    let mut count = 0;
+    for (i, pos) in map.bound_pos.iter().enumerate() {
+        let room = bound_room(cur, lo, hi, region(i), i);
+        for (side, moved) in [d[i], -d[i]].into_iter().enumerate() {
+            if pos[side] == usize::MAX && moved > room[side] + 1e-9 * (1.0 + room[side]) {
+                screen.bounds[2 * i + side] = true;
+                count += 1;
+            }
+        }
+    }
+    count
 }
 
 /// Marks in `forced` the rows left out of the QP whose linearisation the step `d`

@@ -553,6 +553,7 @@ fn certifies_infeasibility<N: Nlp>(nlp: &N, x: &[f64]) -> bool {
             st.max_penalty,
             r,
             &vec![false; m],
+            None,
         )
     })
 }
@@ -718,6 +719,7 @@ fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
             1e3,
             0.05,
             &forced,
+            None,
         );
         let sol = qp.solve();
         assert!(matches!(sol.status, clarabel::solver::SolverStatus::Solved));
