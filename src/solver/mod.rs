@@ -269,7 +269,12 @@ pub fn solve<N: Nlp>(
     // step violated (see SCREEN): for STICKY iterations after that it starts in.
     let mut missed_at = vec![usize::MAX; m];
     let mut bound_missed_at = vec![usize::MAX; 2 * n];
-    let mut screen_paused_until = 0;
+    // `MULTICONTACT_NO_SCREEN` turns the screen off, for comparing runs.
+    let mut screen_paused_until = if std::env::var_os("MULTICONTACT_NO_SCREEN").is_some() {
+        usize::MAX
+    } else {
+        0
+    };
     let recent = |at: &[usize], it: usize| -> Vec<bool> {
         at.iter()
             .map(|&a| a != usize::MAX && it - a <= STICKY)
@@ -353,7 +358,7 @@ pub fn solve<N: Nlp>(
             // leaving the rows by reach as before the screen.
             if screened && solves >= MAX_SCREENED_SOLVES {
                 screened = false;
-                screen_paused_until = it + SCREEN_PAUSE;
+                screen_paused_until = it.saturating_add(SCREEN_PAUSE);
             }
             if trace() {
                 eprintln!(
