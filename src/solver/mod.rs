@@ -134,6 +134,9 @@ pub struct Settings {
     /// Whether computed blocks are convexified along their held rows' normals before
     /// clipping (see `augment`).
     pub augment_curvature: bool,
+    /// Whether step QPs leave out the rows and bounds far from binding (see
+    /// [`SCREEN`]); the solution is the same either way.
+    pub screen: bool,
 }
 
 impl Default for Settings {
@@ -151,6 +154,7 @@ impl Default for Settings {
             max_corrections: 3,
             curvature_window: None,
             augment_curvature: true,
+            screen: true,
         }
     }
 }
@@ -169,6 +173,8 @@ pub struct Iteration {
     pub merit: f64,
     pub accepted: bool,
     pub seconds: f64,
+    /// Inequality rows of the step's last QP (bounds and region rows included).
+    pub qp_rows: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -269,12 +275,13 @@ pub fn solve<N: Nlp>(
     // step violated (see SCREEN): for STICKY iterations after that it starts in.
     let mut missed_at = vec![usize::MAX; m];
     let mut bound_missed_at = vec![usize::MAX; 2 * n];
-    // `MULTICONTACT_NO_SCREEN` turns the screen off, for comparing runs.
-    let mut screen_paused_until = if std::env::var_os("MULTICONTACT_NO_SCREEN").is_some() {
-        usize::MAX
-    } else {
-        0
-    };
+    // `MULTICONTACT_NO_SCREEN` turns the screen off too, for comparing runs.
+    let mut screen_paused_until =
+        if !st.screen || std::env::var_os("MULTICONTACT_NO_SCREEN").is_some() {
+            usize::MAX
+        } else {
+            0
+        };
     let recent = |at: &[usize], it: usize| -> Vec<bool> {
         at.iter()
             .map(|&a| a != usize::MAX && it - a <= STICKY)
@@ -383,6 +390,7 @@ pub fn solve<N: Nlp>(
             sol = qp.solve_to(qp_tol);
             solves += 1;
         }
+        let qp_rows = qp.b_in.len();
         for (r, at) in missed_at.iter_mut().enumerate() {
             if forced[r] && !started[r] {
                 *at = it;
@@ -776,7 +784,7 @@ pub fn solve<N: Nlp>(
             }
             mu = raised;
         }
-        let rec = record(
+        let mut rec = record(
             it,
             &cur,
             violation(nlp, &cur.gs),
@@ -787,6 +795,7 @@ pub fn solve<N: Nlp>(
             accepted,
             start,
         );
+        rec.qp_rows = qp_rows;
         let go_on = progress(&rec);
         history.push(rec);
         if !go_on {
@@ -1059,6 +1068,7 @@ fn record(
         merit,
         accepted,
         seconds: start.elapsed().as_secs_f64(),
+        qp_rows: 0,
     }
 }
 

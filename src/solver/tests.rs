@@ -831,3 +831,104 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
         "{clipped} clipped against {augmented}"
     );
 }
+
+/// min Σ (xᵢ − 2)² with −10 ≤ x ≤ 10 (x₂, x₃ ≤ 1), x₀ + x₁ ≤ 1.5 and `far` rows that
+/// never come near binding: the optimum is (0.75, 0.75, 1, 1), on two upper bounds and
+/// one row that start 1 and 1.5 from binding, beyond the step QPs' screen.
+struct FarRows {
+    far: usize,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Nlp for FarRows {
+    fn n(&self) -> usize {
+        4
+    }
+    fn m(&self) -> usize {
+        1 + self.far
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lo
+    }
+    fn upper(&self) -> &[f64] {
+        &self.hi
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        false
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        let f = x.iter().map(|v| (v - 2.0) * (v - 2.0)).sum();
+        let grad = x.iter().map(|v| 2.0 * (v - 2.0)).collect();
+        let mut g = vec![x[0] + x[1] - 1.5];
+        let mut jac = vec![(0, 0, 1.0), (0, 1, 1.0)];
+        for k in 0..self.far {
+            // Within the rows' reach of the first steps, but −0.3 or less for x ≥ 0.
+            let a: Vec<f64> = (0..4).map(|i| -((k * 4 + i) as f64).sin().abs()).collect();
+            g.push(a.iter().zip(x).map(|(a, x)| a * x).sum::<f64>() - 0.3);
+            jac.extend((0..4).map(|i| (1 + k, i, a[i])));
+        }
+        NlpEval {
+            f,
+            grad,
+            g,
+            jac,
+            hess: Vec::new(),
+        }
+    }
+}
+
+#[test]
+fn screened_step_qps_reach_the_unscreened_solution_with_fewer_rows() {
+    let nlp = FarRows {
+        far: 200,
+        lo: vec![-10.0; 4],
+        hi: vec![10.0, 10.0, 1.0, 1.0],
+    };
+    let run = |screen: bool| {
+        let st = Settings {
+            max_iterations: 100,
+            screen,
+            ..Default::default()
+        };
+        solve(&nlp, &[0.0; 4], &st, |_| true)
+    };
+    let (on, off) = (run(true), run(false));
+    for r in [&on, &off] {
+        assert_eq!(
+            r.status,
+            Status::Converged,
+            "after {} iterations at {:?}",
+            r.iterations,
+            r.x
+        );
+        let want = [0.75, 0.75, 1.0, 1.0];
+        for i in 0..4 {
+            assert!((r.x[i] - want[i]).abs() < 1e-6, "{:?}", r.x);
+        }
+        // The region holds every step although its rows start far outside the screen:
+        // the first step, from a model of 1e-3 × identity, would otherwise go to the
+        // bounds 10 away (trial points are clamped to the bounds, not to the region).
+        for h in &r.history {
+            assert!(
+                h.step <= h.radius * (1.0 + 1e-9),
+                "step {} radius {}",
+                h.step,
+                h.radius
+            );
+        }
+    }
+    // Unscreened, the first step QPs hold the far rows (their reach covers the region)
+    // and 8 bound rows; screened, the far rows stay out, and the row and bounds the
+    // first step crosses are put back.
+    let rows = |r: &SolveResult| r.history.iter().map(|h| h.qp_rows).max().unwrap();
+    assert!(
+        rows(&off) >= 208,
+        "unscreened QPs had up to {} rows",
+        rows(&off)
+    );
+    assert!(rows(&on) < 20, "screened QPs had up to {} rows", rows(&on));
+}
