@@ -359,10 +359,13 @@ pub fn solve<N: Nlp>(
             if missed == 0 {
                 break;
             }
-            // A second miss means the step reaches far beyond the screen (cartwheel's
+            // A third miss means the step reaches far beyond the screen (cartwheel's
             // first QPs, 1e4 from feasible, missed 3 443, 1 164, 199, 38 and 1 rows in
             // turn: 22 s for one step): the screen is dropped for this QP and paused,
-            // leaving the rows by reach as before the screen.
+            // leaving the rows by reach as before the screen. Fewer misses are
+            // re-solved screened: on a cold walk a screened solve took 1.2 s and an
+            // unscreened one 13 s, and dropping the screen at the second miss left 87
+            // of the first 136 QPs unscreened.
             if screened && solves >= MAX_SCREENED_SOLVES {
                 screened = false;
                 screen_paused_until = it.saturating_add(SCREEN_PAUSE);
@@ -1311,7 +1314,7 @@ const SCREEN: f64 = 1e-2;
 
 /// Screened solves of one step QP before the screen is dropped for it, and the
 /// iterations it then stays off.
-const MAX_SCREENED_SOLVES: usize = 2;
+const MAX_SCREENED_SOLVES: usize = 3;
 const SCREEN_PAUSE: usize = 10;
 
 /// Iterations for which a row or bound that a step violated from outside the screen
