@@ -326,20 +326,13 @@ pub fn solve<N: Nlp>(
         };
         let (started, started_bounds) = (forced.clone(), screen.bounds.clone());
         let mut screened = it >= screen_paused_until;
-        let (mut qp, mut map) = build_qp(
-            nlp,
-            &cur,
-            &blocks,
-            &eq,
-            &scale,
-            &lo,
-            &hi,
-            radius,
-            mu,
-            reach,
-            &forced,
-            screened.then_some(&screen),
-        );
+        // The step QP at this point and region, with the rows `forced` and `screen` let in.
+        let step_qp = |forced: &[bool], screen: Option<&Screen>| {
+            build_qp(
+                nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, forced, screen,
+            )
+        };
+        let (mut qp, mut map) = step_qp(&forced, screened.then_some(&screen));
         let t_solve = Instant::now();
         let mut sol = qp.solve_to(qp_tol);
         let mut solves = 1;
@@ -376,20 +369,7 @@ pub fn solve<N: Nlp>(
                     if screened { "" } else { " unscreened" }
                 );
             }
-            (qp, map) = build_qp(
-                nlp,
-                &cur,
-                &blocks,
-                &eq,
-                &scale,
-                &lo,
-                &hi,
-                radius,
-                mu,
-                reach,
-                &forced,
-                screened.then_some(&screen),
-            );
+            (qp, map) = step_qp(&forced, screened.then_some(&screen));
             sol = qp.solve_to(qp_tol);
             solves += 1;
         }
