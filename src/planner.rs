@@ -28,11 +28,12 @@ impl PlanResult {
 
 /// Plans `sc` from the initial guess `init`, or from the parameters of the plan file
 /// `warm`, a log or plan file (which must have been planned with the same phases and
-/// spline settings).
+/// spline settings). Past `deadline` the solver stops (see `Settings::deadline`).
 pub fn plan(
     sc: Scenario,
     init: Init,
     warm: Option<&std::path::Path>,
+    deadline: Option<std::time::Instant>,
     progress: impl FnMut(&Iteration) -> bool,
 ) -> crate::error::Result<PlanResult> {
     let problem = Problem::new(sc)?;
@@ -62,6 +63,7 @@ pub fn plan(
             Curvature::Computed => Some(0),
             Curvature::Auto => Some(solver::CURVATURE_WINDOW),
         },
+        deadline,
         ..Default::default()
     };
     let reference = problem.cost_reference();

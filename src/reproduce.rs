@@ -6,7 +6,6 @@ use crate::model::Scenario;
 use crate::planner::plan;
 use crate::problem::init::Init;
 use crate::sim::replays::{run_replays, ReplayPlan};
-use crate::solver::Status;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -276,11 +275,8 @@ pub fn run_one(
         }
     };
     let clock = Instant::now();
-    let mut out_of_time = false;
-    let result = plan(sc, Init::Posture, None, |it| {
-        out_of_time = it.seconds > budget;
-        !out_of_time && !stop()
-    });
+    let deadline = clock + std::time::Duration::from_secs_f64(budget);
+    let result = plan(sc, Init::Posture, None, Some(deadline), |_| !stop());
     let r = match result {
         Ok(r) => r,
         Err(e) => {
@@ -289,7 +285,7 @@ pub fn run_one(
         }
     };
     o.seconds = clock.elapsed().as_secs_f64();
-    o.status = if out_of_time && r.status() != Status::Converged {
+    o.status = if r.solve.timed_out {
         "time_limit".into()
     } else {
         r.status().name().into()

@@ -48,7 +48,7 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
         }
         !super::interrupted()
     };
-    let result = plan(sc, args.init, args.warm_start.as_deref(), show)?;
+    let result = plan(sc, args.init, args.warm_start.as_deref(), None, show)?;
     let out = args
         .output
         .clone()

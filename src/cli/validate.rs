@@ -84,7 +84,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             }
             !super::interrupted()
         };
-        let result = plan(sc, args.init, None, show)?;
+        let result = plan(sc, args.init, None, None, show)?;
         if tty {
             eprintln!();
         }

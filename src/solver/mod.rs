@@ -137,6 +137,10 @@ pub struct Settings {
     /// Whether step QPs leave out the rows and bounds far from binding (see
     /// [`SCREEN`]); the solution is the same either way.
     pub screen: bool,
+    /// A wall-clock limit (`reproduce`'s budget). Past it no QP is started, one running
+    /// is cut short, and the solve stops with `Status::Failed` as when `progress` stops
+    /// it, without the final restoration.
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Settings {
@@ -155,6 +159,7 @@ impl Default for Settings {
             curvature_window: None,
             augment_curvature: true,
             screen: true,
+            deadline: None,
         }
     }
 }
@@ -190,6 +195,8 @@ pub struct SolveResult {
     pub history: Vec<Iteration>,
     /// Non-zeros of the constraint Jacobian at the final point.
     pub jacobian_nonzeros: usize,
+    /// Whether `Settings::deadline` stopped the solve.
+    pub timed_out: bool,
 }
 
 struct Point {
@@ -291,6 +298,8 @@ pub fn solve<N: Nlp>(
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
     let mut computed_curvature = false;
+    // Where the computed curvature was last evaluated (see CurvatureAt).
+    let mut curvature_at: Option<CurvatureAt> = None;
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
@@ -308,7 +317,19 @@ pub fn solve<N: Nlp>(
             computed_curvature = true;
         }
     }
+    let late = || st.deadline.is_some_and(|d| Instant::now() >= d);
+    let tolerated = std::env::var("MULTICONTACT_TOLERATED")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(TOLERATED)
+        * st.feasibility_tol;
+    let mut timed_out = false;
     for it in 0..st.max_iterations {
+        if late() {
+            timed_out = true;
+            status = Status::Failed;
+            break;
+        }
         iterations = it + 1;
         let viol = violation(nlp, &cur.gs);
         let merit = cur.ev.f + mu * penalty_sum(nlp, &cur.gs);
@@ -330,13 +351,14 @@ pub fn solve<N: Nlp>(
         let step_qp = |forced: &[bool], screen: Option<&Screen>| {
             build_qp(
                 nlp, &cur, &blocks, &eq, &scale, &lo, &hi, radius, mu, reach, forced, screen,
+                tolerated,
             )
         };
         let (mut qp, mut map) = step_qp(&forced, screened.then_some(&screen));
         let t_solve = Instant::now();
-        let mut sol = qp.solve_to(qp_tol);
+        let mut sol = qp.solve_by(qp_tol, st.deadline);
         let mut solves = 1;
-        while solves < 4 && matches!(sol.status, S::Solved | S::AlmostSolved) {
+        while solves < 4 && matches!(sol.status, S::Solved | S::AlmostSolved) && !late() {
             let d = &sol.x[..n];
             let mut missed = missed_rows(&cur, &map, d, &scale, &eq, &mut forced);
             if screened {
@@ -370,7 +392,7 @@ pub fn solve<N: Nlp>(
                 );
             }
             (qp, map) = step_qp(&forced, screened.then_some(&screen));
-            sol = qp.solve_to(qp_tol);
+            sol = qp.solve_by(qp_tol, st.deadline);
             solves += 1;
         }
         let qp_rows = qp.b_in.len();
@@ -532,7 +554,7 @@ pub fn solve<N: Nlp>(
         }
         let mut verdict = judge(&trial);
         let mut step = step;
-        if verdict.is_none() && finite(&trial) && penalty_sum(nlp, &trial.gs) > theta {
+        if verdict.is_none() && finite(&trial) && penalty_sum(nlp, &trial.gs) > theta && !late() {
             // Second-order correction: the linearisation missed the constraints'
             // curvature along d (the Maratos effect). Project x + d back onto the
             // linearised constraints with the smallest step p: g(x+d) + J(x) p ≤ 0 (= 0),
@@ -591,8 +613,9 @@ pub fn solve<N: Nlp>(
                         },
                         soc_forced,
                         None,
+                        tolerated,
                     );
-                    (qp2.solve_to(qp_tol), map2)
+                    (qp2.solve_by(qp_tol, st.deadline), map2)
                 };
                 let (mut sol2, mut map2) = solve_soc(&soc_forced);
                 for _ in 0..3 {
@@ -688,10 +711,14 @@ pub fn solve<N: Nlp>(
                     eprintln!("  curvature: computed from iteration {it} on (window {window})");
                 }
             }
-            let exact = if !computed_curvature {
+            let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
+            let kept = computed_curvature
+                && curvature_at
+                    .as_ref()
+                    .is_some_and(|c| c.still_holds(nlp, &next.x, &w, it));
+            let exact = if !computed_curvature || kept {
                 None
             } else {
-                let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
                 nlp.lagrangian_hessians(&next.x, &w)
             };
             if trace() && exact.is_some() {
@@ -707,6 +734,20 @@ pub fn solve<N: Nlp>(
                     // The blocks carry the cost's model now: clipping each block's sum,
                     // not the constraints' part alone, keeps the cost's curvature
                     // where it offsets the constraints' negative curvature.
+                    next.ev.hess.clear();
+                    curvature_at = Some(CurvatureAt {
+                        x: next.x.clone(),
+                        w,
+                        iteration: it,
+                    });
+                }
+                None if kept => {
+                    if trace() {
+                        eprintln!(
+                            "  curvature: kept from iteration {}",
+                            curvature_at.as_ref().map_or(0, |c| c.iteration)
+                        );
+                    }
                     next.ev.hess.clear();
                 }
                 None => update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost),
@@ -751,12 +792,14 @@ pub fn solve<N: Nlp>(
                 reach,
                 forced,
                 None,
+                tolerated,
             )
         };
         if cur_viol > st.feasibility_tol
             && slack > st.feasibility_tol
             && slack > 0.5 * theta
             && mu < st.max_penalty
+            && !late()
             && steer_up(theta, slack, || feasibility_qp(radius, reach, &forced))
         {
             let raised = (10.0 * mu).min(st.max_penalty);
@@ -823,13 +866,50 @@ pub fn solve<N: Nlp>(
             }
         }
     }
-    if status != Status::Converged && violation(nlp, &cur.gs) > st.feasibility_tol {
+    if status != Status::Converged && violation(nlp, &cur.gs) > st.feasibility_tol && !timed_out {
         // Stopped short of a KKT point with rows still violated (the filter lets
         // iterates run slightly infeasible): project back onto the constraints, so the
         // plan a user gets holds its rows whenever a nearby point does.
         cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
     }
-    finish(nlp, cur, status, iterations, start, history)
+    let mut result = finish(nlp, cur, status, iterations, start, history);
+    result.timed_out = timed_out;
+    result
+}
+
+/// Where the blocks' computed curvature was evaluated: at `x`, with the row weights
+/// `w`. Late in a solve each evaluation cost ten QPs (1.0-1.3 s against 0.09 s on
+/// `step`) while the steps were 1e-4-1e-6, so a model is kept while the point and the
+/// weights have barely moved since.
+struct CurvatureAt {
+    x: Vec<f64>,
+    w: Vec<f64>,
+    iteration: usize,
+}
+
+/// A kept curvature model is evaluated again after this many iterations at the latest.
+const CURVATURE_KEPT_FOR: usize = 4;
+/// ... or once a variable has moved this far (in trust-region units) since,
+const CURVATURE_MOVE: f64 = 1e-3;
+/// ... or a row's weight by more than this share of it (plus the same share of a
+/// thousandth of the largest weight, so that rows without a weight may take a small one).
+const CURVATURE_WEIGHT_CHANGE: f64 = 0.1;
+
+impl CurvatureAt {
+    fn still_holds<N: Nlp>(&self, nlp: &N, x: &[f64], w: &[f64], it: usize) -> bool {
+        if std::env::var_os("MULTICONTACT_NO_CURVATURE_REUSE").is_some() {
+            return false;
+        }
+        let largest = self.w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        it - self.iteration <= CURVATURE_KEPT_FOR
+            && x.iter()
+                .zip(&self.x)
+                .enumerate()
+                .all(|(i, (a, b))| (a - b).abs() <= CURVATURE_MOVE * nlp.variable_scale(i))
+            && w.iter()
+                .zip(&self.w)
+                .all(|(a, b)| (a - b).abs() <= CURVATURE_WEIGHT_CHANGE * (b.abs() + 1e-3 * largest))
+    }
 }
 
 /// With `curvature_window = Some(CURVATURE_WINDOW)` (the planner's `curvature = "auto"`)
@@ -995,6 +1075,7 @@ fn restore<N: Nlp>(
             radius,
             &none,
             None,
+            0.0,
         );
         let sol = qp.solve();
         if !matches!(
@@ -1085,6 +1166,7 @@ fn finish<N: Nlp>(
         seconds: start.elapsed().as_secs_f64(),
         violated,
         history,
+        timed_out: false,
     }
 }
 
@@ -1120,8 +1202,19 @@ fn build_qp<N: Nlp>(
     reach: f64,
     forced: &[bool],
     screen: Option<&Screen>,
+    tolerated: f64,
 ) -> (Qp, RowMap) {
     let n = nlp.n();
+    // What the QP asks of each row: to hold up to `tolerated` (see TOLERATED), so that
+    // a row within it asks no repair and one beyond it only the excess.
+    let excess = |r: usize| {
+        let g = cur.gs[r];
+        if eq[r] {
+            g - g.clamp(-tolerated, tolerated)
+        } else {
+            g - g.clamp(0.0, tolerated)
+        }
+    };
     // Row-wise Jacobian (scaled) and the rows a step of length `reach` could make active
     // (plus the `forced` ones, which an earlier solve's step violated).
     // The region is |dᵢ| ≤ radius · scaleᵢ, so a row's reach weighs each column by its
@@ -1161,9 +1254,9 @@ fn build_qp<N: Nlp>(
         .iter()
         .map(|&r| {
             if eq[r] {
-                cur.gs[r].abs() > tol
+                excess(r).abs() > tol
             } else {
-                cur.gs[r] > tol
+                excess(r) > tol
             }
         })
         .collect();
@@ -1185,7 +1278,7 @@ fn build_qp<N: Nlp>(
     let sigma = augmentation_weights(blocks, m);
     for &(r, c, v) in &cur.ev.jac {
         if sigma[r] != 0.0 {
-            qp.q[c] += sigma[r] * cur.gs[r] * v * scale[r];
+            qp.q[c] += sigma[r] * excess(r) * v * scale[r];
         }
     }
     for k in n..nv {
@@ -1228,13 +1321,13 @@ fn build_qp<N: Nlp>(
                 qp.eq.push((k, sl, -1.0));
                 qp.eq.push((k, sl + 1, 1.0));
             }
-            qp.b_eq[k] = -cur.gs[r];
+            qp.b_eq[k] = -excess(r);
         } else {
             // g + J d − t ≤ 0
             if sl != usize::MAX {
                 qp.ineq.push((k, sl, -1.0));
             }
-            b_in[k] = -cur.gs[r];
+            b_in[k] = -excess(r);
         }
     }
     let mut nrow = n_in_rows;
@@ -1415,6 +1508,8 @@ const SWITCH_KAPPA: f64 = 1.0;
 /// The share of the violation decrease reachable in the region that the step must
 /// achieve before the penalty stays put.
 const STEER_FRACTION: f64 = 0.3;
+/// The share of `feasibility_tol` (scaled) a row may stay off in the step QPs.
+const TOLERATED: f64 = 0.1;
 /// A further second-order correction is tried only while the last one left at most this
 /// share of the violation it started from.
 const CORRECTION_RATE: f64 = 0.25;

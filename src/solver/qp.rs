@@ -2,6 +2,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use std::time::Instant;
 
 /// One matrix entry: (row, column, value).
 type Entry = (usize, usize, f64);
@@ -59,15 +60,49 @@ impl Qp {
     /// Solved to Clarabel's gap and feasibility tolerances `tol` (see [`settings_at`]),
     /// and again with [`robust_settings`] when that fails.
     pub fn solve_to(&self, tol: f64) -> QpSolution {
+        self.solve_by(tol, None)
+    }
+
+    /// As [`Qp::solve_to`], cut short at `deadline` (status `MaxTime`, no retry): one
+    /// of cartwheel's first QPs takes 3-11 s, so a budget checked only between QPs was
+    /// overrun severalfold.
+    pub fn solve_by(&self, tol: f64, deadline: Option<Instant>) -> QpSolution {
         let n = self.n;
         let m_eq = self.b_eq.len();
         let (p, a, b, cones) = self.clarabel_data();
-        let first = solve_with(&p, &self.q, &a, &b, &cones, settings_at(tol), m_eq, n);
+        let within = |mut s: DefaultSettings<f64>| {
+            if let Some(d) = deadline {
+                s.time_limit = d.saturating_duration_since(Instant::now()).as_secs_f64();
+            }
+            s
+        };
+        let first = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(settings_at(tol)),
+            m_eq,
+            n,
+        );
         if ok(first.status) {
             self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
             return first;
         }
-        let mut second = solve_with(&p, &self.q, &a, &b, &cones, robust_settings(), m_eq, n);
+        if first.status == SolverStatus::MaxTime {
+            return first;
+        }
+        let mut second = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(robust_settings()),
+            m_eq,
+            n,
+        );
         // For studying the failures offline (`examples/qp_settings.rs`); `_both` when the
         // retry failed too.
         self.dump(

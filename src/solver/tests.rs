@@ -554,6 +554,7 @@ fn certifies_infeasibility<N: Nlp>(nlp: &N, x: &[f64]) -> bool {
             r,
             &vec![false; m],
             None,
+            0.0,
         )
     })
 }
@@ -720,6 +721,7 @@ fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
             0.05,
             &forced,
             None,
+            0.0,
         );
         let sol = qp.solve();
         assert!(matches!(sol.status, clarabel::solver::SolverStatus::Solved));
@@ -931,4 +933,207 @@ fn screened_step_qps_reach_the_unscreened_solution_with_fewer_rows() {
         rows(&off)
     );
     assert!(rows(&on) < 20, "screened QPs had up to {} rows", rows(&on));
+}
+
+#[test]
+fn a_deadline_stops_the_solve_without_restoring() {
+    let nlp = Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    };
+    // Σx² = 52 at the start: the equality is 12 off, so an unstopped solve would move.
+    let x0 = [1.0, 5.0, 5.0, 1.0];
+    let past = Settings {
+        deadline: Some(Instant::now()),
+        ..Default::default()
+    };
+    let r = solve(&nlp, &x0, &past, |_| true);
+    assert!(r.timed_out);
+    assert_eq!(r.status, Status::Failed);
+    assert_eq!(r.iterations, 0);
+    // The final restoration is skipped too: it is several QPs on a large problem.
+    assert_eq!(r.x, x0.to_vec());
+    let later = Settings {
+        deadline: Some(Instant::now() + std::time::Duration::from_secs(3600)),
+        max_iterations: 200,
+        ..Default::default()
+    };
+    let r = solve(&nlp, &x0, &later, |_| true);
+    assert!(!r.timed_out);
+    assert_eq!(r.status, Status::Converged);
+}
+
+#[test]
+fn a_qp_past_its_deadline_stops_without_a_retry() {
+    // min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5
+    let qp = Qp {
+        n: 2,
+        p: vec![(0, 0, 1.0), (1, 1, 1.0)],
+        q: vec![-1.0, 0.0],
+        ineq: vec![(0, 0, 1.0), (0, 1, 1.0)],
+        b_in: vec![0.5],
+        ..Default::default()
+    };
+    let sol = qp.solve_by(1e-9, Some(Instant::now()));
+    assert_eq!(sol.status, clarabel::solver::SolverStatus::MaxTime);
+    assert_eq!(sol.first_status, None, "a stopped solve is not retried");
+    let sol = qp.solve_by(
+        1e-9,
+        Some(Instant::now() + std::time::Duration::from_secs(60)),
+    );
+    assert_eq!(sol.status, clarabel::solver::SolverStatus::Solved);
+    assert!(
+        (sol.x[0] - 0.75).abs() < 1e-6 && (sol.x[1] + 0.25).abs() < 1e-6,
+        "{:?}",
+        sol.x
+    );
+}
+
+#[test]
+fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
+    let nlp = Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    };
+    let x = [1.0, 4.7, 3.8, 1.4];
+    let (eq, scale) = (vec![false, true], vec![1.0, 1.0]);
+    let qp_at = |gs: [f64; 2], tolerated: f64| {
+        let mut p = point_of(&nlp, &x);
+        p.gs = gs.to_vec();
+        build_qp(
+            &nlp,
+            &p,
+            &[],
+            &eq,
+            &scale,
+            nlp.lower(),
+            nlp.upper(),
+            0.5,
+            10.0,
+            0.5,
+            &[false, false],
+            None,
+            tolerated,
+        )
+        .0
+    };
+    // Inside the tolerated 1e-8: no elastic slack, and the linearised rows are to hold
+    // where they are (J d ≤ 0, J d = 0).
+    let qp = qp_at([4e-9, -3e-9], 1e-8);
+    assert_eq!(qp.n, 4, "no slacks");
+    assert_eq!((qp.b_in[0], qp.b_eq[0]), (0.0, 0.0));
+    // Beyond it, only the excess is asked for, through slacks.
+    let qp = qp_at([5e-8, 2e-8], 1e-8);
+    assert_eq!(
+        qp.n,
+        4 + 1 + 2,
+        "t for the inequality, s⁺ and s⁻ for the equality"
+    );
+    assert!((qp.b_in[0] + 4e-8).abs() < 1e-20, "{}", qp.b_in[0]);
+    assert!((qp.b_eq[0] + 1e-8).abs() < 1e-20, "{}", qp.b_eq[0]);
+    // With nothing tolerated, every violation is to be removed.
+    let qp = qp_at([4e-9, -3e-9], 0.0);
+    assert_eq!(qp.n, 4 + 1 + 2);
+    assert_eq!((qp.b_in[0], qp.b_eq[0]), (-4e-9, 3e-9));
+    // A row that holds is unchanged by the tolerance.
+    let qp = qp_at([-0.3, 0.0], 1e-8);
+    assert_eq!((qp.n, qp.b_in[0], qp.b_eq[0]), (4, 0.3, 0.0));
+}
+
+#[test]
+fn a_computed_curvature_is_kept_only_while_point_and_weights_barely_move() {
+    let nlp = Hs71 {
+        lo: vec![1.0; 4],
+        hi: vec![5.0; 4],
+    };
+    let at = CurvatureAt {
+        x: vec![1.0, 4.7, 3.8, 1.4],
+        w: vec![0.5, 0.0],
+        iteration: 10,
+    };
+    let x = at.x.clone();
+    let w = at.w.clone();
+    assert!(at.still_holds(&nlp, &x, &w, 11));
+    assert!(at.still_holds(&nlp, &x, &w, 10 + CURVATURE_KEPT_FOR));
+    assert!(
+        !at.still_holds(&nlp, &x, &w, 11 + CURVATURE_KEPT_FOR),
+        "too old"
+    );
+    let mut moved = x.clone();
+    moved[2] += 2.0 * CURVATURE_MOVE;
+    assert!(!at.still_holds(&nlp, &moved, &w, 11), "moved");
+    moved[2] = x[2] + 0.5 * CURVATURE_MOVE;
+    assert!(at.still_holds(&nlp, &moved, &w, 11));
+    // A weight's change is judged against itself (and a little of the largest).
+    assert!(at.still_holds(&nlp, &x, &[0.54, 1e-5], 11));
+    assert!(
+        !at.still_holds(&nlp, &x, &[0.6, 0.0], 11),
+        "a weight changed by a fifth"
+    );
+    assert!(
+        !at.still_holds(&nlp, &x, &[0.5, 1e-3], 11),
+        "a row took a weight"
+    );
+}
+
+/// HS71 with computed curvature, counting the evaluations of the curvature.
+struct CountingHs71(Hs71Computed, std::cell::Cell<usize>);
+
+impl Nlp for CountingHs71 {
+    fn n(&self) -> usize {
+        self.0.n()
+    }
+    fn m(&self) -> usize {
+        self.0.m()
+    }
+    fn lower(&self) -> &[f64] {
+        self.0.lower()
+    }
+    fn upper(&self) -> &[f64] {
+        self.0.upper()
+    }
+    fn is_equality(&self, row: usize) -> bool {
+        self.0.is_equality(row)
+    }
+    fn has_cost_hessian(&self) -> bool {
+        self.0.has_cost_hessian()
+    }
+    fn eval(&self, x: &[f64], d: bool) -> NlpEval {
+        self.0.eval(x, d)
+    }
+    fn lagrangian_hessians(&self, x: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        self.1.set(self.1.get() + 1);
+        self.0.lagrangian_hessians(x, w)
+    }
+}
+
+#[test]
+fn kept_curvature_still_converges_to_the_same_point() {
+    let nlp = CountingHs71(
+        Hs71Computed(Hs71 {
+            lo: vec![1.0; 4],
+            hi: vec![5.0; 4],
+        }),
+        std::cell::Cell::new(0),
+    );
+    let st = Settings {
+        max_iterations: 200,
+        curvature_window: Some(0),
+        ..Default::default()
+    };
+    let r = solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true);
+    assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
+    for i in 0..4 {
+        assert!((r.x[i] - want[i]).abs() < 1e-5, "{:?}", r.x);
+    }
+    // The first model, then one per accepted step unless kept (the history's last
+    // entry is the converged point, not a step): fewer here, since the last steps of a
+    // converging solve barely move.
+    let steps = r.history.iter().filter(|h| h.accepted).count() - 1;
+    assert!(
+        nlp.1.get() < 1 + steps,
+        "{} evaluations for {steps} accepted steps",
+        nlp.1.get()
+    );
 }
