@@ -8,6 +8,16 @@ struct Hs71 {
     hi: Vec<f64>,
 }
 
+impl Hs71 {
+    /// The problem's own bounds, 1 ≤ xᵢ ≤ 5.
+    fn standard() -> Self {
+        Hs71 {
+            lo: vec![1.0; 4],
+            hi: vec![5.0; 4],
+        }
+    }
+}
+
 impl Nlp for Hs71 {
     fn n(&self) -> usize {
         4
@@ -58,10 +68,7 @@ impl Nlp for Hs71 {
 
 #[test]
 fn hock_schittkowski_71() {
-    let nlp = Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    };
+    let nlp = Hs71::standard();
     let st = Settings {
         max_iterations: 200,
         ..Default::default()
@@ -161,10 +168,7 @@ impl Hs71Computed {
 
 #[test]
 fn computed_curvature_solves_hock_schittkowski_71() {
-    let nlp = Hs71Computed(Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    });
+    let nlp = Hs71Computed(Hs71::standard());
     let run = |window: Option<usize>| {
         let st = Settings {
             max_iterations: 200,
@@ -566,10 +570,7 @@ fn infeasibility_needs_a_linearisation_that_cannot_do_better() {
     // HS71 from its usual start breaks its equality by 12 (and its inequality holds);
     // the linearised rows can be met within the initial region, so a solver stuck
     // there has failed, not found the problem infeasible.
-    let hs = Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    };
+    let hs = Hs71::standard();
     assert!(violation(&hs, &point_of(&hs, &[1.0, 5.0, 5.0, 1.0]).gs) > 1.0);
     assert!(!certifies_infeasibility(&hs, &[1.0, 5.0, 5.0, 1.0]));
     // The same for a violation as small as the one a stalled one-step walk was left
@@ -937,10 +938,7 @@ fn screened_step_qps_reach_the_unscreened_solution_with_fewer_rows() {
 
 #[test]
 fn a_deadline_stops_the_solve_without_restoring() {
-    let nlp = Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    };
+    let nlp = Hs71::standard();
     // Σx² = 52 at the start: the equality is 12 off, so an unstopped solve would move.
     let x0 = [1.0, 5.0, 5.0, 1.0];
     let past = Settings {
@@ -991,10 +989,7 @@ fn a_qp_past_its_deadline_stops_without_a_retry() {
 
 #[test]
 fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
-    let nlp = Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    };
+    let nlp = Hs71::standard();
     let x = [1.0, 4.7, 3.8, 1.4];
     let (eq, scale) = (vec![false, true], vec![1.0, 1.0]);
     let qp_at = |gs: [f64; 2], tolerated: f64| {
@@ -1042,10 +1037,7 @@ fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
 
 #[test]
 fn a_computed_curvature_is_kept_only_while_point_and_weights_barely_move() {
-    let nlp = Hs71 {
-        lo: vec![1.0; 4],
-        hi: vec![5.0; 4],
-    };
+    let nlp = Hs71::standard();
     let at = CurvatureAt {
         x: vec![1.0, 4.7, 3.8, 1.4],
         w: vec![0.5, 0.0],
@@ -1109,13 +1101,7 @@ impl Nlp for CountingHs71 {
 
 #[test]
 fn kept_curvature_still_converges_to_the_same_point() {
-    let nlp = CountingHs71(
-        Hs71Computed(Hs71 {
-            lo: vec![1.0; 4],
-            hi: vec![5.0; 4],
-        }),
-        std::cell::Cell::new(0),
-    );
+    let nlp = CountingHs71(Hs71Computed(Hs71::standard()), std::cell::Cell::new(0));
     let st = Settings {
         max_iterations: 200,
         curvature_window: Some(0),
