@@ -298,8 +298,10 @@ pub fn solve<N: Nlp>(
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
     let mut computed_curvature = false;
-    // Where the computed curvature was last evaluated (see CurvatureAt).
+    // Where the computed curvature was last evaluated (see CurvatureAt);
+    // `MULTICONTACT_NO_CURVATURE_REUSE` evaluates it at every step, for comparing runs.
     let mut curvature_at: Option<CurvatureAt> = None;
+    let reuse_curvature = std::env::var_os("MULTICONTACT_NO_CURVATURE_REUSE").is_none();
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
     let mut theta_max = 10.0 * penalty_sum(nlp, &cur.gs).max(1.0);
@@ -318,6 +320,7 @@ pub fn solve<N: Nlp>(
         }
     }
     let late = || st.deadline.is_some_and(|d| Instant::now() >= d);
+    // `MULTICONTACT_TOLERATED=SHARE` overrides TOLERATED, for comparing runs.
     let tolerated = std::env::var("MULTICONTACT_TOLERATED")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
@@ -713,6 +716,7 @@ pub fn solve<N: Nlp>(
             }
             let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
             let kept = computed_curvature
+                && reuse_curvature
                 && curvature_at
                     .as_ref()
                     .is_some_and(|c| c.still_holds(nlp, &next.x, &w, it));
@@ -897,9 +901,6 @@ const CURVATURE_WEIGHT_CHANGE: f64 = 0.1;
 
 impl CurvatureAt {
     fn still_holds<N: Nlp>(&self, nlp: &N, x: &[f64], w: &[f64], it: usize) -> bool {
-        if std::env::var_os("MULTICONTACT_NO_CURVATURE_REUSE").is_some() {
-            return false;
-        }
         let largest = self.w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         it - self.iteration <= CURVATURE_KEPT_FOR
             && x.iter()
@@ -1508,7 +1509,13 @@ const SWITCH_KAPPA: f64 = 1.0;
 /// The share of the violation decrease reachable in the region that the step must
 /// achieve before the penalty stays put.
 const STEER_FRACTION: f64 = 0.3;
-/// The share of `feasibility_tol` (scaled) a row may stay off in the step QPs.
+/// The share of `feasibility_tol` (scaled) a row may stay off in the step QPs: a row
+/// within it is asked only not to get worse, one beyond it to come back to it. Asked to
+/// hold exactly, rows off by ~1e-9 (far inside the tolerance) made a cold `step`'s steps
+/// for its last 350 of 483 iterations: h-type steps of 1.6e-4 through the ill-conditioned
+/// closure rows, whose curvature broke them again, while the cost moved by 7e-6
+/// (relative). With the curvature kept (`CurvatureAt`) it converged in 373 iterations,
+/// and with a tenth tolerated as well in 297 (one run each).
 const TOLERATED: f64 = 0.1;
 /// A further second-order correction is tried only while the last one left at most this
 /// share of the violation it started from.
