@@ -8,6 +8,28 @@ struct Hs71 {
     hi: Vec<f64>,
 }
 
+/// HS71's minimiser.
+const HS71_OPTIMUM: [f64; 4] = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
+
+/// That the solve converged, naming where it stopped if not.
+fn assert_converged(r: &SolveResult) {
+    assert_eq!(
+        r.status,
+        Status::Converged,
+        "after {} iterations at {:?}",
+        r.iterations,
+        r.x
+    );
+}
+
+/// That the solve converged to HS71's minimiser (to 1e-5 in each coordinate).
+fn assert_at_hs71_optimum(r: &SolveResult) {
+    assert_converged(r);
+    for (i, (x, want)) in r.x.iter().zip(HS71_OPTIMUM).enumerate() {
+        assert!((x - want).abs() < 1e-5, "x[{i}] = {x} vs {want}");
+    }
+}
+
 impl Hs71 {
     /// The problem's own bounds, 1 ≤ xᵢ ≤ 5.
     fn standard() -> Self {
@@ -74,22 +96,7 @@ fn hock_schittkowski_71() {
         ..Default::default()
     };
     let r = solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true);
-    assert_eq!(
-        r.status,
-        Status::Converged,
-        "after {} iterations at {:?}",
-        r.iterations,
-        r.x
-    );
-    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
-    for i in 0..4 {
-        assert!(
-            (r.x[i] - want[i]).abs() < 1e-5,
-            "x[{i}] = {} vs {}",
-            r.x[i],
-            want[i]
-        );
-    }
+    assert_at_hs71_optimum(&r);
     assert!((r.cost - 17.014_017_3).abs() < 1e-6, "f = {}", r.cost);
     assert!(r.iterations < 60, "{} iterations", r.iterations);
 }
@@ -178,11 +185,7 @@ fn computed_curvature_solves_hock_schittkowski_71() {
         solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true)
     };
     let computed = run(Some(0));
-    assert_eq!(computed.status, Status::Converged, "{:?}", computed.x);
-    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
-    for i in 0..4 {
-        assert!((computed.x[i] - want[i]).abs() < 1e-5, "{:?}", computed.x);
-    }
+    assert_at_hs71_optimum(&computed);
     // With the whole curvature known from the first step on, fewer iterations than
     // BFGS.
     let learned = run(None);
@@ -258,13 +261,7 @@ impl Nlp for Cls {
 #[test]
 fn constrained_least_squares() {
     let r = solve(&Cls, &[0.0, 0.0, 0.0], &Settings::default(), |_| true);
-    assert_eq!(
-        r.status,
-        Status::Converged,
-        "after {} iterations at {:?}",
-        r.iterations,
-        r.x
-    );
+    assert_converged(&r);
     // The KKT solution computed by hand elimination: x₂ = 1 − x₀ − x₁, active x ≥ 0 checked
     // by an independent dense search below.
     let f = |x: [f64; 3]| -> f64 {
@@ -575,7 +572,8 @@ fn infeasibility_needs_a_linearisation_that_cannot_do_better() {
     assert!(!certifies_infeasibility(&hs, &[1.0, 5.0, 5.0, 1.0]));
     // The same for a violation as small as the one a stalled one-step walk was left
     // with (8e-6 on a closure row).
-    let x = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29 + 1e-6];
+    let mut x = HS71_OPTIMUM;
+    x[3] += 1e-6;
     let v = violation(&hs, &point_of(&hs, &x).gs);
     assert!(v > 1e-6 && v < 1e-4, "{v}");
     assert!(!certifies_infeasibility(&hs, &x));
@@ -901,13 +899,7 @@ fn screened_step_qps_reach_the_unscreened_solution_with_fewer_rows() {
     };
     let (on, off) = (run(true), run(false));
     for r in [&on, &off] {
-        assert_eq!(
-            r.status,
-            Status::Converged,
-            "after {} iterations at {:?}",
-            r.iterations,
-            r.x
-        );
+        assert_converged(r);
         let want = [0.75, 0.75, 1.0, 1.0];
         for i in 0..4 {
             assert!((r.x[i] - want[i]).abs() < 1e-6, "{:?}", r.x);
@@ -958,7 +950,7 @@ fn a_deadline_stops_the_solve_without_restoring() {
     };
     let r = solve(&nlp, &x0, &later, |_| true);
     assert!(!r.timed_out);
-    assert_eq!(r.status, Status::Converged);
+    assert_at_hs71_optimum(&r);
 }
 
 #[test]
@@ -1108,11 +1100,7 @@ fn kept_curvature_still_converges_to_the_same_point() {
         ..Default::default()
     };
     let r = solve(&nlp, &[1.0, 5.0, 5.0, 1.0], &st, |_| true);
-    assert_eq!(r.status, Status::Converged, "{:?}", r.x);
-    let want = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
-    for i in 0..4 {
-        assert!((r.x[i] - want[i]).abs() < 1e-5, "{:?}", r.x);
-    }
+    assert_at_hs71_optimum(&r);
     // The first model, then one per accepted step unless kept (the history's last
     // entry is the converged point, not a step): fewer here, since the last steps of a
     // converging solve barely move.
