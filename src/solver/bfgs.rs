@@ -11,7 +11,8 @@ pub struct BlockBfgs {
     pub vars: Vec<usize>,
     /// Row-major `vars.len()²`.
     pub b: Vec<f64>,
-    /// The computed matrix `b` was made from, before clipping (tracing only).
+    /// The computed matrix `b` was made from, before clipping (for the Newton step on
+    /// the active set, see `eqp`, and tracing).
     pub raw: Option<Vec<f64>>,
     /// Rows whose `½ σᵣ (aᵣ·d + cᵣ)²` is inside `b` (see `augment`), with their σᵣ.
     pub augmented: Vec<(usize, f64)>,

@@ -30,6 +30,7 @@
 
 mod augment;
 pub mod bfgs;
+mod eqp;
 mod kkt;
 pub mod qp;
 
@@ -141,6 +142,11 @@ pub struct Settings {
     /// is cut short, and the solve stops with `Status::Failed` as when `progress` stops
     /// it, without the final restoration.
     pub deadline: Option<Instant>,
+    /// Whether, with the computed curvature, each step first tries the Newton step on
+    /// the step QP's active set with the unclipped curvature (see `eqp`; also
+    /// `MULTICONTACT_NEWTON=1`). Off by default: on `step` it saved 19 of 297
+    /// iterations and cost 32 s more (README, session 18).
+    pub active_set_newton: bool,
 }
 
 impl Default for Settings {
@@ -160,6 +166,7 @@ impl Default for Settings {
             augment_curvature: true,
             screen: true,
             deadline: None,
+            active_set_newton: false,
         }
     }
 }
@@ -327,6 +334,10 @@ pub fn solve<N: Nlp>(
         .unwrap_or(TOLERATED)
         * st.feasibility_tol;
     let mut timed_out = false;
+    // How far the Newton step on the active set may reach, in lengths of the QP's step.
+    let mut newton_reach = NEWTON_REACH_START;
+    // `MULTICONTACT_NEWTON` turns the Newton step on, for comparing runs.
+    let newton_on = st.active_set_newton || std::env::var_os("MULTICONTACT_NEWTON").is_some();
     for it in 0..st.max_iterations {
         if late() {
             timed_out = true;
@@ -548,15 +559,100 @@ pub fn solve<N: Nlp>(
                     || rise <= 10.0 * (-dq).max(0.0) + 1e-12 * (1.0 + cur.ev.f.abs()));
             ok.then_some((th, cur.ev.f - t.ev.f))
         };
-        let trial_x: Vec<f64> = (0..n)
-            .map(|i| (cur.x[i] + d[i]).clamp(lo[i], hi[i]))
-            .collect();
-        let mut trial = at(trial_x, false);
-        if trace() {
-            trace_split(nlp, &cur, &trial, &qp, &sol.x, mu);
-        }
-        let mut verdict = judge(&trial);
         let mut step = step;
+        let wanted = newton_on && computed_curvature;
+        if wanted && slack > st.feasibility_tol && trace() {
+            eprintln!("  newton on the active set: skipped, slack {slack:.2e}");
+        }
+        let t_newton = Instant::now();
+        let newton = (wanted && slack <= st.feasibility_tol)
+            .then(|| {
+                let h = model_hessian(&cur, &blocks, n, true);
+                let metric: Vec<f64> = (0..qp.n)
+                    .map(|i| if i < n { nlp.variable_scale(i).powi(-2) } else { 0.0 })
+                    .collect();
+                eqp::active_set_step(&qp, &h, &sol, &metric)
+                    .inspect_err(|why| {
+                        if trace() {
+                            eprintln!("  newton on the active set: refused, {why:?}");
+                        }
+                    })
+                    .ok()
+            })
+            .flatten()
+            .and_then(|(eqp::Newton { x: de, shift }, alpha)| {
+                // Along the segment from the QP's step to Newton's, as far as the bounds
+                // and the region allow.
+                let reach = radius.min(newton_reach * step.max(1e-12));
+                let alpha_box = box_ratio(&cur, (&lo, &hi), d, &de, |i| {
+                    reach * nlp.variable_scale(i)
+                });
+                // Not worth an evaluation when the QP's step is all that is left of it.
+                if alpha * alpha_box < 1e-3 {
+                    if trace() {
+                        eprintln!("  newton on the active set: shift {shift:.1e}, cut back to the QP's step (rows {alpha:.1e}, box {alpha_box:.1e})");
+                    }
+                    return None;
+                }
+                let de: Vec<f64> =
+                    (0..n).map(|i| d[i] + alpha_box * (de[i] - d[i])).collect();
+                let t = at(
+                    (0..n).map(|i| (cur.x[i] + de[i]).clamp(lo[i], hi[i])).collect(),
+                    false,
+                );
+                // Judged by the filter, and never allowed to trade violation for cost:
+                // accepted on that alone, Newton steps broke rows by 1e-5 for a cost
+                // below the optimum, and `step` cycled there (365 iterations, not
+                // converged, against 297 without them).
+                let verdict = judge(&t).filter(|_| {
+                    violation(nlp, &t.gs) <= violation(nlp, &cur.gs).max(st.feasibility_tol)
+                });
+                if trace() {
+                    let mut diff: Vec<(usize, f64)> = (0..n)
+                        .map(|i| (i, (de[i] - d[i]) / nlp.variable_scale(i)))
+                        .collect();
+                    diff.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+                    for &(i, v) in diff.iter().take(3) {
+                        eprintln!("    {v:+.2e} {}", nlp.variable_label(i));
+                    }
+                    eprintln!(
+                        "  newton on the active set: shift {shift:.1e}, {:.2e} long (QP {step:.2e}), along {alpha:.2} (rows) {alpha_box:.2} (box), {:.0} ms; cost change {:.3e}, violation {:.3e}: {}",
+                        scaled_step(nlp, &de),
+                        t_newton.elapsed().as_secs_f64() * 1e3,
+                        t.ev.f - cur.ev.f,
+                        violation(nlp, &t.gs),
+                        if verdict.is_some() { "accepted" } else { "rejected" }
+                    );
+                }
+                // The Newton step's own region, as a multiple of the QP's step: the
+                // unclipped model holds over a shorter reach than the region the QP's
+                // stiffer one earned (on `step`, Newton steps 50× the QP's broke rows
+                // by 0.5).
+                let len = scaled_step(nlp, &de);
+                newton_reach = if verdict.is_some() {
+                    (2.0 * newton_reach).min(NEWTON_REACH_MAX)
+                } else {
+                    (0.25 * len / step.max(1e-300)).max(NEWTON_REACH_MIN)
+                };
+                verdict.map(|v| (t, v, len))
+            });
+        let (mut trial, mut verdict) = match newton {
+            Some((t, v, len)) => {
+                step = len;
+                (t, Some(v))
+            }
+            None => {
+                let trial_x: Vec<f64> = (0..n)
+                    .map(|i| (cur.x[i] + d[i]).clamp(lo[i], hi[i]))
+                    .collect();
+                let trial = at(trial_x, false);
+                if trace() {
+                    trace_split(nlp, &cur, &trial, &qp, &sol.x, mu);
+                }
+                let verdict = judge(&trial);
+                (trial, verdict)
+            }
+        };
         if verdict.is_none() && finite(&trial) && penalty_sum(nlp, &trial.gs) > theta && !late() {
             // Second-order correction: the linearisation missed the constraints'
             // curvature along d (the Maratos effect). Project x + d back onto the
@@ -880,6 +976,12 @@ pub fn solve<N: Nlp>(
     result.timed_out = timed_out;
     result
 }
+
+/// The Newton step's reach (see `solve`), in lengths of the QP's step: at first, and
+/// at most.
+const NEWTON_REACH_START: f64 = 2.0;
+const NEWTON_REACH_MAX: f64 = 1e3;
+const NEWTON_REACH_MIN: f64 = 1.5;
 
 /// Where the blocks' computed curvature was evaluated: at `x`, with the row weights
 /// `w`. Late in a solve each evaluation cost ten QPs (1.0-1.3 s against 0.09 s on
@@ -1285,21 +1387,7 @@ fn build_qp<N: Nlp>(
     for k in n..nv {
         qp.q[k] = mu;
     }
-    qp.p.extend(cur.ev.hess.iter().copied());
-    for (b, _) in blocks {
-        let k = b.vars.len();
-        for i in 0..k {
-            for j in 0..k {
-                let (gi, gj) = (b.vars[i], b.vars[j]);
-                if gi <= gj {
-                    qp.p.push((gi, gj, b.b[i * k + j]));
-                }
-            }
-        }
-    }
-    for i in 0..n {
-        qp.p.push((i, i, 1e-8));
-    }
+    qp.p = model_hessian(cur, blocks, n, false);
     for &(r, c, v) in &cur.ev.jac {
         if !keep[r] {
             continue;
@@ -1367,6 +1455,58 @@ fn build_qp<N: Nlp>(
             bound_pos,
         },
     )
+}
+
+/// The model's Hessian over d (upper-triangular entries): the cost's own curvature, the
+/// blocks' (their convex part, or with `unclipped` the computed matrices they were made
+/// from), and 1e-8 on the diagonal.
+fn model_hessian(
+    cur: &Point,
+    blocks: &[(BlockBfgs, Range<usize>)],
+    n: usize,
+    unclipped: bool,
+) -> Vec<(usize, usize, f64)> {
+    let mut p = cur.ev.hess.clone();
+    for (b, _) in blocks {
+        let k = b.vars.len();
+        let m = match (&b.raw, unclipped) {
+            (Some(raw), true) => raw,
+            _ => &b.b,
+        };
+        for i in 0..k {
+            for j in 0..k {
+                let (gi, gj) = (b.vars[i], b.vars[j]);
+                if gi <= gj {
+                    p.push((gi, gj, m[i * k + j]));
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        p.push((i, i, 1e-8));
+    }
+    p
+}
+
+/// The largest β in [0, 1] for which `d + β (e − d)` stays within the bounds and a
+/// region of `region(i)` per variable (d itself within them).
+fn box_ratio(
+    cur: &Point,
+    (lo, hi): (&[f64], &[f64]),
+    d: &[f64],
+    e: &[f64],
+    region: impl Fn(usize) -> f64,
+) -> f64 {
+    (0..d.len()).fold(1.0f64, |a, i| {
+        let [up, down] = bound_room(cur, lo, hi, region(i), i);
+        let room = if e[i] > d[i] { up - d[i] } else { down + d[i] };
+        let along = (e[i] - d[i]).abs();
+        if along > 0.0 {
+            a.min(room.max(0.0) / along)
+        } else {
+            a
+        }
+    })
 }
 
 /// How far variable `i` may move up and down in the QP: to its bound, and at most

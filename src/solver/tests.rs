@@ -809,6 +809,9 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
             curvature_window: Some(0),
             initial_radius: 5.0,
             augment_curvature,
+            // The augmentation alone (the Newton step on the active set would take the
+            // clipped model's place).
+            active_set_newton: false,
             ..Default::default()
         };
         let r = solve(&TiltedSaddle, &[1.0, 0.0], &st, |_| true);
@@ -831,6 +834,75 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
         clipped >= 3 * augmented,
         "{clipped} clipped against {augmented}"
     );
+}
+
+/// `min x² + y² − 4xy + 8x` on `x ≥ 1`: the saddle above with its row an inequality,
+/// which the augmentation leaves alone (only equalities are held). At (1, 2) the row binds
+/// with multiplier 2, the Lagrangian's curvature is indefinite, the reduced one (along
+/// y) is 2, and the clipped model's is 3.
+struct ActiveSaddle;
+
+impl Nlp for ActiveSaddle {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y) = (v[0], v[1]);
+        NlpEval {
+            f: x * x + y * y - 4.0 * x * y + 8.0 * x,
+            grad: vec![2.0 * x - 4.0 * y + 8.0, 2.0 * y - 4.0 * x],
+            g: vec![1.0 - x],
+            jac: vec![(0, 0, -1.0)],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
+        Some(vec![vec![2.0, -4.0, -4.0, 2.0]])
+    }
+}
+
+#[test]
+fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
+    let solve_with = |active_set_newton: bool| {
+        let st = Settings {
+            max_iterations: 100,
+            curvature_window: Some(0),
+            initial_radius: 5.0,
+            active_set_newton,
+            ..Default::default()
+        };
+        let r = solve(&ActiveSaddle, &[1.0, 0.0], &st, |_| true);
+        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
+        assert!(
+            off < 3e-6,
+            "{active_set_newton}: {:?} after {}",
+            r.x,
+            r.iterations
+        );
+        r.iterations
+    };
+    let (newton, clipped) = (solve_with(true), solve_with(false));
+    assert!(newton <= 3, "{newton} iterations with the Newton step");
+    assert!(clipped >= 3 * newton, "{clipped} clipped against {newton}");
 }
 
 /// min Σ (xᵢ − 2)² with −10 ≤ x ≤ 10 (x₂, x₃ ≤ 1), x₀ + x₁ ≤ 1.5 and `far` rows that

@@ -1,0 +1,543 @@
+//! The Newton step on a step QP's active set (the EQP phase of SLIQP methods: Byrd,
+//! Gould, Nocedal & Waltz 2004): the step QP chooses which rows and bounds bind, and
+//! the equality-constrained problem on them is solved with the unclipped curvature.
+//!
+//! Why: the step QP needs a convex model, so each block's negative curvature is clipped,
+//! and near a solution that model is 4-35× stiffer along the step than the Lagrangian
+//! (median 13 over `step`'s last 100 iterations in session 17). The steps then fall
+//! short by that factor and the iterates crawl linearly to the solution. On the active
+//! set only the reduced curvature matters, which is positive at a strict local minimum
+//! however indefinite the whole Hessian: the KKT matrix's inertia says whether it is,
+//! and only then is the step taken.
+//!
+//! Measured on cold `step` (session 18): at a late iterate the reduced curvature is
+//! definite (a dense eigendecomposition of the KKT matrix: 611 positive, 259 negative),
+//! but the Newton steps, 20-50× the QP's and mostly along the phase durations and force
+//! weights, broke rows by 1e-2-0.5. Held to a reach of their own and to no increase of
+//! the violation, 23 of 170 were accepted: 278 iterations against 297, but 280.9 s
+//! against 249.1 s. So the solver leaves it off by default (`Settings::active_set_newton`).
+
+use super::qp::{Qp, QpSolution};
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+
+type Entry = (usize, usize, f64);
+
+/// The negative diagonal on the active rows' block of the KKT matrix: it keeps the
+/// factorisation defined when active rows are dependent (two friction rows at one
+/// point, a closure row and its neighbour's continuity), at a cost of δ·|y| on each
+/// row's residual (scaled rows, multipliers of order 1e2 at most here). See also the
+/// augmentation in [`newton_step`].
+const ROW_REGULARISATION: f64 = 1e-12;
+
+/// The shifts of the curvature tried in turn, in the trust region's metric (a shift δ
+/// adds δ/sᵢ² to variable i's curvature, sᵢ its scale: what a binding region's
+/// multiplier δ would add). The scaled cost is of order 1.
+const SHIFTS: &[f64] = &[0.0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0];
+
+/// The augmentation's weight ρ (rows scaled to their units, the cost to about 1; see
+/// [`newton_step`]).
+const AUGMENTATION: f64 = 1.0;
+
+/// A solve whose residual exceeds this fraction of its right-hand side is refused: the
+/// LDLᵀ factorisation pivots in a fixed order, which an indefinite matrix can make
+/// unstable.
+const RESIDUAL: f64 = 1e-8;
+
+/// The QP's inequality rows that bind at its solution: those whose multiplier exceeds
+/// their slack (of an interior-point solution's complementarity pair one is small), and
+/// those at their bound whatever their multiplier (degenerate: left out, the Newton
+/// step broke them at once and the ratio test cut it to nothing).
+pub fn active_rows(qp: &Qp, sol: &QpSolution) -> Vec<bool> {
+    let ax = product(&qp.ineq, &sol.x, qp.b_in.len());
+    (0..qp.b_in.len())
+        .map(|k| {
+            let slack = qp.b_in[k] - ax[k];
+            sol.z_in[k] > slack || slack <= AT_BOUND * (1.0 + qp.b_in[k].abs())
+        })
+        .collect()
+}
+
+/// A row this close to its bound at the QP's solution binds there (the step QPs are
+/// solved to 1e-10 near a solution).
+const AT_BOUND: f64 = 1e-9;
+
+/// The minimiser of `½ xᵀHx + qᵀx` (H's upper-triangular entries `h`, q the QP's) on
+/// the QP's equality rows and `active` inequality rows held as equalities, or None when
+/// H is not positive definite on their null space or the solve is inaccurate (see
+/// [`Refused`]). A
+/// variable in an active row of its own (a bound, the region, a slack's sign) stays at
+/// the QP's value; so does every slack.
+pub fn newton_step(
+    qp: &Qp,
+    h: &[Entry],
+    sol: &QpSolution,
+    active: &[bool],
+    metric: &[f64],
+) -> Result<Newton, Refused> {
+    let nv = qp.n;
+    let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    let mut fixed = vec![false; nv];
+    let mut gather = |entries: &[Entry], b: &[f64], keep: &dyn Fn(usize) -> bool| {
+        let mut by_row: Vec<Vec<(usize, f64)>> = vec![Vec::new(); b.len()];
+        for &(r, c, v) in entries {
+            if v != 0.0 {
+                by_row[r].push((c, v));
+            }
+        }
+        for (r, a) in by_row.into_iter().enumerate() {
+            if !keep(r) || a.is_empty() {
+                continue;
+            }
+            if let [(c, _)] = a[..] {
+                fixed[c] = true;
+            } else {
+                rows.push((a, b[r]));
+            }
+        }
+    };
+    gather(&qp.eq, &qp.b_eq, &|_| true);
+    gather(&qp.ineq, &qp.b_in, &|k| active[k]);
+    // Slack columns carry no curvature: they stay where the QP put them (the caller asks
+    // for this step only when they are ~0).
+    let mut curved = vec![false; nv];
+    for &(i, j, v) in h {
+        if i == j && v > 0.0 {
+            curved[i] = true;
+        }
+    }
+    for (c, f) in fixed.iter_mut().enumerate() {
+        *f |= !curved[c];
+    }
+    let free: Vec<usize> = (0..nv).filter(|&c| !fixed[c]).collect();
+    let mut slot = vec![usize::MAX; nv];
+    for (k, &c) in free.iter().enumerate() {
+        slot[c] = k;
+    }
+    let nf = free.len();
+    // The rows over the free variables, their constants moved over, each scaled to unit
+    // norm (which leaves the step alone): rows in their units run from 1e-3 (a foot's
+    // `y` closure) to 4.6e4 (acceleration continuity) on `step`. A row left without a
+    // free variable cannot be moved and is left out.
+    let reduced: Vec<(Vec<(usize, f64)>, f64)> = rows
+        .iter()
+        .filter_map(|(a, b)| {
+            let mut bt = *b;
+            let mut af = Vec::new();
+            for &(c, v) in a {
+                match slot[c] {
+                    usize::MAX => bt -= v * sol.x[c],
+                    k => af.push((k, v)),
+                }
+            }
+            let norm = af.iter().map(|(_, v)| v * v).sum::<f64>().sqrt();
+            (norm > 0.0).then(|| {
+                let unit = af.into_iter().map(|(k, v)| (k, v / norm)).collect();
+                (unit, bt / norm)
+            })
+        })
+        .collect();
+    let size = nf + reduced.len();
+    // The right-hand side, with the fixed variables' terms moved over.
+    let mut rhs = vec![0.0; size];
+    for (k, &c) in free.iter().enumerate() {
+        rhs[k] = -qp.q[c];
+    }
+    let (mut ki, mut kj, mut kv) = (Vec::new(), Vec::new(), Vec::new());
+    for &(i, j, v) in h {
+        match (slot[i], slot[j]) {
+            (usize::MAX, usize::MAX) => {}
+            (a, usize::MAX) => rhs[a] -= v * sol.x[j],
+            (usize::MAX, b) => rhs[b] -= v * sol.x[i],
+            (a, b) => {
+                ki.push(a.min(b));
+                kj.push(a.max(b));
+                kv.push(v);
+            }
+        }
+    }
+    // ½ρ‖A x − b‖² added to the cost changes nothing on the rows, and makes the
+    // variables' block definite wherever the null space's is (Debreu): a variable
+    // without curvature (the 1e-8 diagonal of an epigraph variable) then no longer
+    // makes its rows' pivots 1e8, against which a dependent row's −δ cancelled to an
+    // exact zero on `step`.
+    for (r, (a, b)) in reduced.iter().enumerate() {
+        let row = nf + r;
+        rhs[row] = *b;
+        for (x, &(c, v)) in a.iter().enumerate() {
+            ki.push(c);
+            kj.push(row);
+            kv.push(v);
+            rhs[c] += AUGMENTATION * v * b;
+            for &(c2, v2) in &a[x..] {
+                ki.push(c.min(c2));
+                kj.push(c.max(c2));
+                kv.push(AUGMENTATION * v * v2);
+            }
+        }
+        ki.push(row);
+        kj.push(row);
+        kv.push(-ROW_REGULARISATION);
+    }
+    // The smallest shift of the variables' diagonal that makes the inertia right
+    // (IPOPT's inertia correction): negative curvature left on the null space is
+    // lifted, and every other direction keeps its curvature but for the shift.
+    let mut refused = None;
+    for &shift in SHIFTS {
+        let (mut si, mut sj, mut sv) = (ki.clone(), kj.clone(), kv.clone());
+        if shift > 0.0 {
+            for (k, &c) in free.iter().enumerate() {
+                si.push(k);
+                sj.push(k);
+                sv.push(shift * metric[c]);
+            }
+        }
+        let k = CscMatrix::new_from_triplets(size, size, si, sj, sv);
+        match solve_kkt(&k, &rhs, nf) {
+            Ok(y) => {
+                let mut x = sol.x.clone();
+                for (k, &c) in free.iter().enumerate() {
+                    x[c] = y[k];
+                }
+                return Ok(Newton { x, shift });
+            }
+            // A zero pivot is a singular matrix: the curvature on the null space is
+            // zero somewhere, and a larger shift lifts it too.
+            Err(why) => refused = Some(why),
+        }
+    }
+    Err(refused.expect("at least one shift"))
+}
+
+/// The solution of `K y = rhs` for a KKT matrix over `nf` variables, when its inertia
+/// is right and the solve accurate.
+fn solve_kkt(k: &CscMatrix<f64>, rhs: &[f64], nf: usize) -> Result<Vec<f64>, Refused> {
+    // Factorised equilibrated (D K D has the inertia of K): QDLDL pivots in a fixed
+    // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the diagonal) it
+    // counted 601 positive pivots where a dense eigendecomposition found the 611 of a
+    // definite null space.
+    let d = equilibration(k);
+    let mut scaled = k.clone();
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            scaled.nzval[p] *= d[k.rowval[p]] * d[j];
+        }
+    }
+    let settings = QDLDLSettingsBuilder::default()
+        .regularize_enable(false)
+        .build()
+        .map_err(|e| Refused::Factorisation(e.to_string()))?;
+    let mut ldl = QDLDLFactorisation::new(&scaled, Some(settings))
+        .map_err(|e| Refused::Factorisation(e.to_string()))?;
+    // Positive definite on the rows' null space, with the rows independent: as many
+    // positive pivots as free variables, and every pivot nonzero.
+    if ldl.D.iter().any(|d| *d == 0.0 || !d.is_finite()) {
+        return Err(Refused::Factorisation("a non-finite pivot".into()));
+    }
+    if ldl.positive_inertia() != nf {
+        return Err(Refused::Inertia {
+            positive: ldl.positive_inertia(),
+            free: nf,
+            rows: k.n - nf,
+        });
+    }
+    let mut solve = |r: &[f64]| -> Vec<f64> {
+        let mut z: Vec<f64> = r.iter().zip(&d).map(|(a, b)| a * b).collect();
+        ldl.solve(&mut z);
+        z.iter().zip(&d).map(|(a, b)| a * b).collect()
+    };
+    // The residual of the system without the rows' regularisation: refined against it,
+    // the rows hold to round-off rather than to δ·y, which on a unit-scaled stiff row
+    // (multipliers 1e4-1e6 there) broke `step`'s acceleration continuity by 4e-3.
+    let residual = |y: &[f64]| -> Vec<f64> {
+        let ky = symmetric_product(k, y);
+        (0..y.len())
+            .map(|i| {
+                let unregularised = if i >= nf {
+                    ROW_REGULARISATION * y[i]
+                } else {
+                    0.0
+                };
+                rhs[i] - ky[i] - unregularised
+            })
+            .collect()
+    };
+    let big = rhs.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let worst = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut y = solve(rhs);
+    let mut r = residual(&y);
+    for _ in 0..REFINEMENTS {
+        if worst(&r) <= RESIDUAL * big {
+            break;
+        }
+        let correction = solve(&r);
+        for (a, b) in y.iter_mut().zip(&correction) {
+            *a += b;
+        }
+        r = residual(&y);
+    }
+    if r.iter().any(|v| !v.is_finite()) || worst(&r) > RESIDUAL * big {
+        return Err(Refused::Residual(worst(&r) / big));
+    }
+    Ok(y)
+}
+
+/// Ruiz's symmetric equilibration: D with every row and column of D K D at most 1 in
+/// magnitude and about 1 at its largest.
+fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
+    let n = k.n;
+    let mut d = vec![1.0; n];
+    for _ in 0..EQUILIBRATION_PASSES {
+        let mut largest = vec![0.0f64; n];
+        for j in 0..n {
+            for p in k.colptr[j]..k.colptr[j + 1] {
+                let i = k.rowval[p];
+                let v = (k.nzval[p] * d[i] * d[j]).abs();
+                largest[i] = largest[i].max(v);
+                largest[j] = largest[j].max(v);
+            }
+        }
+        for (di, l) in d.iter_mut().zip(&largest) {
+            if *l > 0.0 {
+                *di /= l.sqrt();
+            }
+        }
+    }
+    d
+}
+
+/// Iterative refinement steps at most (see `solve_kkt`).
+const REFINEMENTS: usize = 5;
+
+/// Passes of [`equilibration`] (Ruiz's converges to within a few per cent in ten).
+const EQUILIBRATION_PASSES: usize = 10;
+
+/// A step from [`newton_step`]: the QP's variables, and the shift its curvature needed.
+pub struct Newton {
+    pub x: Vec<f64>,
+    pub shift: f64,
+}
+
+/// Why [`newton_step`] gave no step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Refused {
+    /// A zero or non-finite pivot, or a malformed matrix.
+    Factorisation(String),
+    /// The curvature is not positive on the active rows' null space (or they are
+    /// dependent): `positive` positive pivots for `free` variables and `rows` rows.
+    Inertia {
+        positive: usize,
+        free: usize,
+        rows: usize,
+    },
+    /// The solve's residual relative to its right-hand side.
+    Residual(f64),
+}
+
+/// The Newton step on the QP's active set ([`newton_step`]), with the rows it would
+/// break added to the set and the step solved again (at most [`REPAIRS`] times), then
+/// cut back towards the QP's solution where rows still bind ([`ratio`]). Returns the
+/// QP's variables at the end of that, the shift, and how far along from the QP's
+/// solution to Newton's it got.
+pub fn active_set_step(
+    qp: &Qp,
+    h: &[Entry],
+    sol: &QpSolution,
+    metric: &[f64],
+) -> Result<(Newton, f64), Refused> {
+    let mut active = active_rows(qp, sol);
+    let m = qp.b_in.len();
+    let mut newton = newton_step(qp, h, sol, &active, metric)?;
+    for _ in 0..REPAIRS {
+        let ax = product(&qp.ineq, &newton.x, m);
+        let mut broken = 0;
+        for k in 0..m {
+            if !active[k] && ax[k] > qp.b_in[k] + AT_BOUND * (1.0 + qp.b_in[k].abs()) {
+                active[k] = true;
+                broken += 1;
+            }
+        }
+        if broken == 0 {
+            break;
+        }
+        newton = newton_step(qp, h, sol, &active, metric)?;
+    }
+    let alpha = ratio(qp, &sol.x, &newton.x, &active);
+    for (x, x0) in newton.x.iter_mut().zip(&sol.x) {
+        *x = x0 + alpha * (*x - x0);
+    }
+    Ok((newton, alpha))
+}
+
+/// How many times [`active_set_step`] adds the rows its step breaks and solves again.
+const REPAIRS: usize = 3;
+
+/// The largest α in [0, 1] for which `from + α (to − from)` keeps every inequality row
+/// of the QP but the `held` ones within [`AT_BOUND`] of its bound. The held rows hold
+/// at both ends (up to the regularisation's δ·y, which a ratio test taken on them
+/// turned into α = 0 on `step`).
+pub fn ratio(qp: &Qp, from: &[f64], to: &[f64], held: &[bool]) -> f64 {
+    let m = qp.b_in.len();
+    let dir: Vec<f64> = to.iter().zip(from).map(|(a, b)| a - b).collect();
+    let (af, ad) = (product(&qp.ineq, from, m), product(&qp.ineq, &dir, m));
+    let mut alpha = 1.0f64;
+    for k in (0..m).filter(|&k| !held[k]) {
+        if ad[k] > 0.0 {
+            let bound = qp.b_in[k] + AT_BOUND * (1.0 + qp.b_in[k].abs());
+            let room = (bound - af[k]).max(0.0);
+            alpha = alpha.min(room / ad[k]);
+        }
+    }
+    alpha
+}
+
+/// `A x` for sparse entries of A with `m` rows.
+fn product(a: &[Entry], x: &[f64], m: usize) -> Vec<f64> {
+    let mut y = vec![0.0; m];
+    for &(r, c, v) in a {
+        y[r] += v * x[c];
+    }
+    y
+}
+
+/// `K y` for a symmetric K stored by its upper triangle.
+fn symmetric_product(k: &CscMatrix<f64>, y: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; y.len()];
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            let (i, v) = (k.rowval[p], k.nzval[p]);
+            out[i] += v * y[j];
+            if i != j {
+                out[j] += v * y[i];
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clarabel::solver::SolverStatus;
+
+    /// `min ½ xᵀHx + qᵀx` over x ∈ R³ on `x₀ + x₁ + x₂ = 1` (equality) and `x₀ ≤ 0`
+    /// (active at the solution), with H given.
+    fn qp(h: Vec<Entry>) -> Qp {
+        Qp {
+            n: 3,
+            p: h,
+            q: vec![1.0, -2.0, 0.5],
+            eq: vec![(0, 0, 1.0), (0, 1, 1.0), (0, 2, 1.0)],
+            b_eq: vec![1.0],
+            ineq: vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, -1.0)],
+            b_in: vec![0.0, 10.0],
+            ..Default::default()
+        }
+    }
+
+    fn solution(x: Vec<f64>) -> QpSolution {
+        QpSolution {
+            x,
+            z_eq: vec![0.0],
+            z_in: vec![1.0, 0.0],
+            status: SolverStatus::Solved,
+            iterations: 0,
+            first_status: None,
+        }
+    }
+
+    #[test]
+    fn the_step_solves_the_problem_on_the_active_set_with_an_indefinite_hessian() {
+        // H = [[−1, 0, 0], [0, 2, 1], [0, 1, 2]]: indefinite, but x₀ is held by its
+        // bound, and on x₁ + x₂ = 1 the curvature is 2 + 2 − 2 = 2 > 0.
+        let h = vec![(0, 0, -1.0), (1, 1, 2.0), (1, 2, 1.0), (2, 2, 2.0)];
+        let p = qp(h.clone());
+        let sol = solution(vec![0.0, 0.5, 0.5]);
+        let active = active_rows(&p, &sol);
+        assert_eq!(active, vec![true, false]);
+        let step =
+            newton_step(&p, &h, &sol, &active, &[1.0; 3]).expect("definite on the null space");
+        assert_eq!(step.shift, 0.0);
+        let x = step.x;
+        // With x₂ = 1 − x₁ the cost is x₁² − 3.5 x₁ + const: x₁ = 1.75.
+        let want = [0.0, 1.75, -0.75];
+        for (a, b) in x.iter().zip(want) {
+            assert!((a - b).abs() < 1e-9, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn negative_curvature_on_the_null_space_is_refused() {
+        // On x₁ + x₂ = 1 the curvature is 1 + 1 − 2·3 = −4 along (1, −1), −2 per unit:
+        // beyond the largest shift.
+        let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 3.0), (2, 2, 1.0)];
+        let p = qp(h.clone());
+        let sol = solution(vec![0.0, 0.5, 0.5]);
+        assert!(matches!(
+            newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]),
+            Err(Refused::Inertia {
+                positive: 1,
+                free: 2,
+                rows: 1
+            })
+        ));
+    }
+
+    #[test]
+    fn slight_negative_curvature_on_the_null_space_is_lifted_by_the_smallest_shift() {
+        // On x₁ + x₂ = 1 the curvature is 2 − 2·1.000001 = −2e-6 along (1, −1), −1e-6
+        // per unit: the first shift (1e-6 ρ, ρ = 1) leaves it at 0, the second lifts it.
+        let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_001), (2, 2, 1.0)];
+        let p = qp(h.clone());
+        let sol = solution(vec![0.0, 0.5, 0.5]);
+        let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
+        assert_eq!(step.shift, 1e-5);
+    }
+
+    #[test]
+    fn dependent_active_rows_and_a_variable_without_curvature_still_give_the_step() {
+        // The equality row twice, x₀ free with only the 1e-8 diagonal the model adds,
+        // and no cost on it: without the augmentation the second row's pivot cancels to
+        // zero against the first's 1e8.
+        let h = vec![(0, 0, 1e-8), (1, 1, 2.0), (1, 2, 1.0), (2, 2, 2.0)];
+        let mut p = qp(h.clone());
+        p.q[0] = 0.0;
+        p.eq.extend([(1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]);
+        p.b_eq.push(1.0);
+        let mut sol = solution(vec![-0.5, 0.75, 0.75]);
+        sol.z_eq.push(0.0);
+        sol.z_in[0] = 0.0;
+        let active = active_rows(&p, &sol);
+        assert_eq!(active, vec![false, false]);
+        let x = newton_step(&p, &h, &sol, &active, &[1.0; 3])
+            .expect("dependent rows are fine")
+            .x;
+        assert!((x.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{x:?}");
+        // Stationary on the row: H x + q is a multiple of its normal (1, 1, 1).
+        let g = [
+            1e-8 * x[0],
+            2.0 * x[1] + x[2] - 2.0,
+            x[1] + 2.0 * x[2] + 0.5,
+        ];
+        assert!(
+            (g[0] - g[1]).abs() < 1e-9 && (g[1] - g[2]).abs() < 1e-9,
+            "{g:?}"
+        );
+    }
+
+    #[test]
+    fn the_ratio_stops_where_the_first_inactive_row_binds() {
+        let p = qp(vec![]);
+        // Row 1 (x₁ − x₂ ≤ 10) is at 0 and reaches 20 at α = 1: it binds at ½.
+        let none = [false; 2];
+        let alpha = ratio(&p, &[0.0, 0.5, 0.5], &[0.0, 10.5, -9.5], &none);
+        assert!((alpha - 0.5).abs() < 1e-9, "{alpha}");
+        assert_eq!(ratio(&p, &[0.0, 0.5, 0.5], &[0.0, 1.0, 0.0], &none), 1.0);
+        // A held row is not tested (row 0, x₀ ≤ 0, moved to 1e-6 by the regularisation).
+        assert!(ratio(&p, &[0.0, 0.5, 0.5], &[1e-6, 1.0, 0.0], &none) < 1e-2);
+        assert_eq!(
+            ratio(&p, &[0.0, 0.5, 0.5], &[1e-6, 1.0, 0.0], &[true, false]),
+            1.0
+        );
+    }
+}
