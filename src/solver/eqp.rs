@@ -160,7 +160,8 @@ pub fn newton_step(
     // variables' block definite wherever the null space's is (Debreu): a variable
     // without curvature (the 1e-8 diagonal of an epigraph variable) then no longer
     // makes its rows' pivots 1e8, against which a dependent row's −δ cancelled to an
-    // exact zero on `step`.
+    // exact zero on `step`. (That was before the equilibration in `solve_kkt`; the
+    // measured runs had both.)
     for (r, (a, b)) in reduced.iter().enumerate() {
         let row = nf + r;
         rhs[row] = *b;
@@ -497,8 +498,9 @@ mod tests {
     #[test]
     fn dependent_active_rows_and_a_variable_without_curvature_still_give_the_step() {
         // The equality row twice, x₀ free with only the 1e-8 diagonal the model adds,
-        // and no cost on it: without the augmentation the second row's pivot cancels to
-        // zero against the first's 1e8.
+        // and no cost on it: the step still holds the row and is stationary on it.
+        // (With the augmentation off this passes too, through the equilibration: the
+        // zero pivot it prevents was seen on `step` before the equilibration existed.)
         let h = vec![(0, 0, 1e-8), (1, 1, 2.0), (1, 2, 1.0), (2, 2, 2.0)];
         let mut p = qp(h.clone());
         p.q[0] = 0.0;
