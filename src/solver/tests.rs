@@ -757,12 +757,20 @@ fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
     );
 }
 
-/// `min x² + y² − 4xy` on `x = 1`: the Lagrangian's curvature is indefinite (−2 along
-/// (1, 1)), the reduced one (along y, the row's null space) is 2, and the minimum is
-/// y = 2. Clipping the block's negative eigenvalue makes the model's curvature along y
-/// 3, so the steps fall short by a third each time; moved onto the row's normal first,
-/// the negative curvature costs the null space nothing.
-struct TiltedSaddle;
+/// `min x² + y² − 4xy` on `x = 1` (`TiltedSaddle::Equality`): the Lagrangian's
+/// curvature is indefinite (−2 along (1, 1)), the reduced one (along y, the row's null
+/// space) is 2, and the minimum is y = 2. Clipping the block's negative eigenvalue makes
+/// the model's curvature along y 3, so the steps fall short by a third each time; moved
+/// onto the row's normal first, the negative curvature costs the null space nothing.
+///
+/// `TiltedSaddle::Inequality` is `min x² + y² − 4xy + 8x` on `x ≥ 1`, which the
+/// augmentation leaves alone (only equalities are held): at (1, 2) the row binds with
+/// multiplier 2, and the curvatures are as above.
+#[derive(Clone, Copy)]
+enum TiltedSaddle {
+    Equality,
+    Inequality,
+}
 
 impl Nlp for TiltedSaddle {
     fn n(&self) -> usize {
@@ -778,7 +786,7 @@ impl Nlp for TiltedSaddle {
         &[10.0; 2]
     }
     fn is_equality(&self, _: usize) -> bool {
-        true
+        matches!(self, TiltedSaddle::Equality)
     }
     fn has_cost_hessian(&self) -> bool {
         true
@@ -788,11 +796,16 @@ impl Nlp for TiltedSaddle {
     }
     fn eval(&self, v: &[f64], _: bool) -> NlpEval {
         let (x, y) = (v[0], v[1]);
+        // The row `side · (x − 1) ≤ 0` (or `= 0`), and the tilt that makes it bind.
+        let (side, tilt) = match self {
+            TiltedSaddle::Equality => (1.0, 0.0),
+            TiltedSaddle::Inequality => (-1.0, 8.0),
+        };
         NlpEval {
-            f: x * x + y * y - 4.0 * x * y,
-            grad: vec![2.0 * x - 4.0 * y, 2.0 * y - 4.0 * x],
-            g: vec![x - 1.0],
-            jac: vec![(0, 0, 1.0)],
+            f: x * x + y * y - 4.0 * x * y + tilt * x,
+            grad: vec![2.0 * x - 4.0 * y + tilt, 2.0 * y - 4.0 * x],
+            g: vec![side * (x - 1.0)],
+            jac: vec![(0, 0, side)],
             hess: vec![],
         }
     }
@@ -814,7 +827,7 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
             active_set_newton: false,
             ..Default::default()
         };
-        let r = solve(&TiltedSaddle, &[1.0, 0.0], &st, |_| true);
+        let r = solve(&TiltedSaddle::Equality, &[1.0, 0.0], &st, |_| true);
         assert_eq!(r.status, Status::Converged, "{:?}", r.x);
         // Stationarity 1e-6 relative to 1 + |f| = 4 lets y be off by 2e-6.
         let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
@@ -836,49 +849,6 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
     );
 }
 
-/// `min x² + y² − 4xy + 8x` on `x ≥ 1`: the saddle above with its row an inequality,
-/// which the augmentation leaves alone (only equalities are held). At (1, 2) the row binds
-/// with multiplier 2, the Lagrangian's curvature is indefinite, the reduced one (along
-/// y) is 2, and the clipped model's is 3.
-struct ActiveSaddle;
-
-impl Nlp for ActiveSaddle {
-    fn n(&self) -> usize {
-        2
-    }
-    fn m(&self) -> usize {
-        1
-    }
-    fn lower(&self) -> &[f64] {
-        &[-10.0; 2]
-    }
-    fn upper(&self) -> &[f64] {
-        &[10.0; 2]
-    }
-    fn is_equality(&self, _: usize) -> bool {
-        false
-    }
-    fn has_cost_hessian(&self) -> bool {
-        true
-    }
-    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
-        vec![(vec![0, 1], 0..1)]
-    }
-    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
-        let (x, y) = (v[0], v[1]);
-        NlpEval {
-            f: x * x + y * y - 4.0 * x * y + 8.0 * x,
-            grad: vec![2.0 * x - 4.0 * y + 8.0, 2.0 * y - 4.0 * x],
-            g: vec![1.0 - x],
-            jac: vec![(0, 0, -1.0)],
-            hess: vec![],
-        }
-    }
-    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
-        Some(vec![vec![2.0, -4.0, -4.0, 2.0]])
-    }
-}
-
 #[test]
 fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
     let solve_with = |active_set_newton: bool| {
@@ -889,7 +859,7 @@ fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
             active_set_newton,
             ..Default::default()
         };
-        let r = solve(&ActiveSaddle, &[1.0, 0.0], &st, |_| true);
+        let r = solve(&TiltedSaddle::Inequality, &[1.0, 0.0], &st, |_| true);
         assert_eq!(r.status, Status::Converged, "{:?}", r.x);
         let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
         assert!(
