@@ -25,8 +25,8 @@ type Entry = (usize, usize, f64);
 
 /// The negative diagonal on the active rows' block of the KKT matrix: it keeps the
 /// factorisation defined when active rows are dependent (two friction rows at one
-/// point, a closure row and its neighbour's continuity), at a cost of δ·|y| on each
-/// row's residual (scaled rows, multipliers of order 1e2 at most here). See also the
+/// point, a closure row and its neighbour's continuity). Its δ·y on each row's residual
+/// (unit rows, multipliers up to 1e6) is refined away in `solve_kkt`. See also the
 /// augmentation in [`newton_step`].
 const ROW_REGULARISATION: f64 = 1e-12;
 
@@ -63,11 +63,11 @@ pub fn active_rows(qp: &Qp, sol: &QpSolution) -> Vec<bool> {
 const AT_BOUND: f64 = 1e-9;
 
 /// The minimiser of `½ xᵀHx + qᵀx` (H's upper-triangular entries `h`, q the QP's) on
-/// the QP's equality rows and `active` inequality rows held as equalities, or None when
-/// H is not positive definite on their null space or the solve is inaccurate (see
-/// [`Refused`]). A
-/// variable in an active row of its own (a bound, the region, a slack's sign) stays at
-/// the QP's value; so does every slack.
+/// the QP's equality rows and `active` inequality rows held as equalities, with the
+/// smallest shift of H that makes it definite on their null space; refused when none
+/// does or the solve is inaccurate (see [`Refused`]). A variable in an active row of its
+/// own (a bound, the region, a slack's sign) stays at the QP's value; so does every
+/// slack.
 pub fn newton_step(
     qp: &Qp,
     h: &[Entry],
