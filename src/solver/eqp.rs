@@ -183,17 +183,28 @@ pub fn newton_step(
     // The smallest shift of the variables' diagonal that makes the inertia right
     // (IPOPT's inertia correction): negative curvature left on the null space is
     // lifted, and every other direction keeps its curvature but for the shift.
+    // Assembled once (sorting the triplets is most of it: up to 1e6 with the
+    // augmentation), with every free variable's diagonal stored, so that each shift
+    // only adds to those entries.
+    for k in 0..nf {
+        ki.push(k);
+        kj.push(k);
+        kv.push(0.0);
+    }
+    let unshifted = CscMatrix::new_from_triplets(size, size, ki, kj, kv);
+    let diagonal: Vec<usize> = (0..nf)
+        .map(|k| {
+            (unshifted.colptr[k]..unshifted.colptr[k + 1])
+                .find(|&p| unshifted.rowval[p] == k)
+                .expect("every free variable's diagonal is stored")
+        })
+        .collect();
     let mut refused = None;
     for &shift in SHIFTS {
-        let (mut si, mut sj, mut sv) = (ki.clone(), kj.clone(), kv.clone());
-        if shift > 0.0 {
-            for (k, &c) in free.iter().enumerate() {
-                si.push(k);
-                sj.push(k);
-                sv.push(shift * metric[c]);
-            }
+        let mut k = unshifted.clone();
+        for (&p, &c) in diagonal.iter().zip(&free) {
+            k.nzval[p] += shift * metric[c];
         }
-        let k = CscMatrix::new_from_triplets(size, size, si, sj, sv);
         match solve_kkt(&k, &rhs, nf) {
             Ok(y) => {
                 let mut x = sol.x.clone();
