@@ -119,7 +119,7 @@ pub fn newton_step(
     // norm (which leaves the step alone): rows in their units run from 1e-3 (a foot's
     // `y` closure) to 4.6e4 (acceleration continuity) on `step`. A row left without a
     // free variable cannot be moved and is left out.
-    let reduced: Vec<(Vec<(usize, f64)>, f64)> = rows
+    let reduced: Vec<(Vec<(usize, f64)>, f64, f64)> = rows
         .iter()
         .filter_map(|(a, b)| {
             let mut bt = *b;
@@ -133,7 +133,7 @@ pub fn newton_step(
             let norm = af.iter().map(|(_, v)| v * v).sum::<f64>().sqrt();
             (norm > 0.0).then(|| {
                 let unit = af.into_iter().map(|(k, v)| (k, v / norm)).collect();
-                (unit, bt / norm)
+                (unit, bt / norm, norm)
             })
         })
         .collect();
@@ -162,7 +162,7 @@ pub fn newton_step(
     // makes its rows' pivots 1e8, against which a dependent row's −δ cancelled to an
     // exact zero on `step`. (That was before the equilibration in `solve_kkt`; the
     // measured runs had both.)
-    for (r, (a, b)) in reduced.iter().enumerate() {
+    for (r, (a, b, _)) in reduced.iter().enumerate() {
         let row = nf + r;
         rhs[row] = *b;
         for (x, &(c, v)) in a.iter().enumerate() {
@@ -191,6 +191,7 @@ pub fn newton_step(
         kj.push(k);
         kv.push(0.0);
     }
+    let norms: Vec<f64> = reduced.iter().map(|r| r.2).collect();
     let unshifted = CscMatrix::new_from_triplets(size, size, ki, kj, kv);
     let diagonal: Vec<usize> = (0..nf)
         .map(|k| {
@@ -200,12 +201,13 @@ pub fn newton_step(
         })
         .collect();
     let mut refused = None;
+    let mut inaccurate = 0;
     for &shift in SHIFTS {
         let mut k = unshifted.clone();
         for (&p, &c) in diagonal.iter().zip(&free) {
             k.nzval[p] += shift * metric[c];
         }
-        match solve_kkt(&k, &rhs, nf) {
+        match solve_kkt(&k, &rhs, nf, &norms) {
             Ok(y) => {
                 let mut x = sol.x.clone();
                 for (k, &c) in free.iter().enumerate() {
@@ -214,16 +216,35 @@ pub fn newton_step(
                 return Ok(Newton { x, shift });
             }
             // A zero pivot is a singular matrix: the curvature on the null space is
-            // zero somewhere, and a larger shift lifts it too.
-            Err(why) => refused = Some(why),
+            // zero somewhere, and a larger shift lifts it too. An inaccurate solve
+            // twice running is not the curvature's doing: on walk every shift then
+            // failed alike (rows left 3e-4 off), ten factorisations per iteration.
+            Err(why) => {
+                if matches!(why, Refused::Residual(_)) {
+                    inaccurate += 1;
+                    if inaccurate == 2 {
+                        return Err(why);
+                    }
+                } else {
+                    inaccurate = 0;
+                }
+                refused = Some(why);
+            }
         }
     }
     Err(refused.expect("at least one shift"))
 }
 
 /// The solution of `K y = rhs` for a KKT matrix over `nf` variables, when its inertia
-/// is right and the solve accurate.
-fn solve_kkt(k: &CscMatrix<f64>, rhs: &[f64], nf: usize) -> Result<Vec<f64>, Refused> {
+/// is right and the solve accurate: the variables' residual within [`RESIDUAL`] of
+/// their right-hand side, and every row's within [`ROW_RESIDUAL`] in the QP's own
+/// scaling (the unit rows' residuals times their `norms`).
+fn solve_kkt(
+    k: &CscMatrix<f64>,
+    rhs: &[f64],
+    nf: usize,
+    norms: &[f64],
+) -> Result<Vec<f64>, Refused> {
     // Factorised equilibrated (D K D has the inertia of K): QDLDL pivots in a fixed
     // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the diagonal) it
     // counted 601 positive pivots where a dense eigendecomposition found the 611 of a
@@ -274,12 +295,23 @@ fn solve_kkt(k: &CscMatrix<f64>, rhs: &[f64], nf: usize) -> Result<Vec<f64>, Ref
             })
             .collect()
     };
-    let big = rhs.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    let worst = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Measured apart: the variables' right-hand side carries the curvature of the fixed
+    // variables (up to 7e8 × their step on `step`), and a residual relative to that
+    // broke linear equality rows by 2e-5, 200× the feasibility tolerance.
+    let big = rhs[..nf].iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let misfit = |r: &[f64]| -> f64 {
+        let vars = r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs())) / (RESIDUAL * big);
+        let rows = r[nf..]
+            .iter()
+            .zip(norms)
+            .fold(0.0f64, |m, (v, n)| m.max((v * n).abs()))
+            / ROW_RESIDUAL;
+        vars.max(rows)
+    };
     let mut y = solve(rhs);
     let mut r = residual(&y);
     for _ in 0..REFINEMENTS {
-        if worst(&r) <= RESIDUAL * big {
+        if misfit(&r) <= 1.0 {
             break;
         }
         let correction = solve(&r);
@@ -288,8 +320,27 @@ fn solve_kkt(k: &CscMatrix<f64>, rhs: &[f64], nf: usize) -> Result<Vec<f64>, Ref
         }
         r = residual(&y);
     }
-    if r.iter().any(|v| !v.is_finite()) || worst(&r) > RESIDUAL * big {
-        return Err(Refused::Residual(worst(&r) / big));
+    // Refinement aims at a misfit of 1; a solve within ROW_SLACK of it is still taken,
+    // as the caller corrects what is left on the rows with a solve whose right-hand
+    // side is that small (on walk's larger matrices refinement stalled at 15-300).
+    let m = misfit(&r);
+    if !m.is_finite() || m > ROW_SLACK {
+        if std::env::var_os("MULTICONTACT_TRACE").is_some() {
+            let vars = r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let (row, worst) = r[nf..]
+                .iter()
+                .zip(norms)
+                .map(|(v, n)| (v * n).abs())
+                .enumerate()
+                .fold((0, 0.0f64), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+            eprintln!(
+                "  kkt residual: variables {vars:.2e} (rhs {big:.2e}), worst row {row} of {} {worst:.2e} (norm {:.2e}, rhs {:.2e})",
+                k.n - nf,
+                norms.get(row).copied().unwrap_or(0.0),
+                rhs.get(nf + row).copied().unwrap_or(0.0)
+            );
+        }
+        return Err(Refused::Residual(m));
     }
     Ok(y)
 }
@@ -318,6 +369,14 @@ fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
     d
 }
 
+/// The largest residual of an active row that a solve may leave, in the QP's scaling
+/// of the rows: a hundredth of the solver's feasibility tolerance (1e-7).
+const ROW_RESIDUAL: f64 = 1e-9;
+
+/// How far above its target a solve's misfit may stay and the solve still be taken
+/// (see `solve_kkt`).
+const ROW_SLACK: f64 = 1e3;
+
 /// Iterative refinement steps at most (see `solve_kkt`).
 const REFINEMENTS: usize = 5;
 
@@ -342,7 +401,7 @@ pub enum Refused {
         free: usize,
         rows: usize,
     },
-    /// The solve's residual relative to its right-hand side.
+    /// The solve's residual against its tolerance (above 1: see [`solve_kkt`]).
     Residual(f64),
 }
 
@@ -356,7 +415,7 @@ pub fn active_set_step(
     h: &[Entry],
     sol: &QpSolution,
     metric: &[f64],
-) -> Result<(Newton, f64), Refused> {
+) -> Result<(Newton, f64, Vec<bool>), Refused> {
     let mut active = active_rows(qp, sol);
     let m = qp.b_in.len();
     let mut newton = newton_step(qp, h, sol, &active, metric)?;
@@ -378,7 +437,44 @@ pub fn active_set_step(
     for (x, x0) in newton.x.iter_mut().zip(&sol.x) {
         *x = x0 + alpha * (*x - x0);
     }
-    Ok((newton, alpha))
+    Ok((newton, alpha, active))
+}
+
+/// The second-order correction of a step taken on the `active` set (Nocedal & Wright
+/// §18.3, on the Newton step's own KKT matrix): the change p of the QP's variables,
+/// smallest in the curvature's metric, that brings the active rows back to what the
+/// QP asked of them, given what they `missed` at the trial (per equality row, then per
+/// inequality row: the row's value there less the value asked). It solves
+/// `A_W p = −missed_W` with the same variables fixed (at no change) as the step.
+///
+/// Why: along the phase durations and the force weights the rows are curved enough
+/// that Newton steps 20-50× the QP's broke them by 1e-2-0.5 on `step`, so the filter
+/// rejected most of them though they pointed at the solution.
+pub fn correction(
+    qp: &Qp,
+    h: &[Entry],
+    active: &[bool],
+    missed: (&[f64], &[f64]),
+    metric: &[f64],
+) -> Result<Vec<f64>, Refused> {
+    let shifted = Qp {
+        n: qp.n,
+        q: vec![0.0; qp.n],
+        eq: qp.eq.clone(),
+        b_eq: missed.0.iter().map(|m| -m).collect(),
+        ineq: qp.ineq.clone(),
+        b_in: missed.1.iter().map(|m| -m).collect(),
+        ..Default::default()
+    };
+    let none = QpSolution {
+        x: vec![0.0; qp.n],
+        z_eq: vec![0.0; qp.b_eq.len()],
+        z_in: vec![0.0; qp.b_in.len()],
+        status: clarabel::solver::SolverStatus::Solved,
+        iterations: 0,
+        first_status: None,
+    };
+    newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
 
 /// How many times [`active_set_step`] adds the rows its step breaks and solves again.
@@ -536,6 +632,25 @@ mod tests {
             (g[0] - g[1]).abs() < 1e-9 && (g[1] - g[2]).abs() < 1e-9,
             "{g:?}"
         );
+    }
+
+    #[test]
+    fn the_correction_restores_the_active_rows_with_the_smallest_change_in_the_metric() {
+        // The equality row missed by 0.3 at the trial, x₀ held by its active bound: the
+        // correction moves x₁ and x₂ by −0.3 together, split by H on the row's null
+        // space (H = diag(·, 1, 3): −0.225 and −0.075), and x₀ not at all.
+        let h = vec![(0, 0, 1.0), (1, 1, 1.0), (2, 2, 3.0)];
+        let p = qp(h.clone());
+        let sol = solution(vec![0.0, 0.5, 0.5]);
+        let active = active_rows(&p, &sol);
+        let c = correction(&p, &h, &active, (&[0.3], &[0.0, 0.0]), &[1.0; 3]).expect("definite");
+        let want = [0.0, -0.225, -0.075];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-9, "{c:?}");
+        }
+        // Nothing missed, nothing to correct.
+        let zero = correction(&p, &h, &active, (&[0.0], &[0.0, 0.0]), &[1.0; 3]).expect("definite");
+        assert!(zero.iter().all(|v| v.abs() < 1e-12), "{zero:?}");
     }
 
     #[test]

@@ -147,6 +147,9 @@ pub struct Settings {
     /// `MULTICONTACT_NEWTON=1`). Off by default: on `step` it saved 19 of 297
     /// iterations and cost 32 s more (README, session 18).
     pub active_set_newton: bool,
+    /// Whether a rejected Newton step on the active set is corrected to second order
+    /// on its rows and tried again (see `eqp::correction`).
+    pub newton_correction: bool,
 }
 
 impl Default for Settings {
@@ -167,6 +170,7 @@ impl Default for Settings {
             screen: true,
             deadline: None,
             active_set_newton: false,
+            newton_correction: true,
         }
     }
 }
@@ -538,8 +542,9 @@ pub fn solve<N: Nlp>(
         // Filter switching rule (Fletcher, Leyffer & Toint): a step that promises a cost
         // decrease large against the violation is judged on the cost (f-type); otherwise
         // it is a feasibility step (h-type) and its start joins the filter.
-        let f_type = dq > 0.0 && dq >= SWITCH_KAPPA * theta * theta;
-        let judge = |t: &Point| -> Option<(f64, f64)> {
+        // Judged against the decrease `dq` its model predicted.
+        let judge_by = |t: &Point, dq: f64| -> Option<(f64, f64)> {
+            let f_type = dq > 0.0 && dq >= SWITCH_KAPPA * theta * theta;
             if !finite(t) {
                 return None;
             }
@@ -559,28 +564,42 @@ pub fn solve<N: Nlp>(
                     || rise <= 10.0 * (-dq).max(0.0) + 1e-12 * (1.0 + cur.ev.f.abs()));
             ok.then_some((th, cur.ev.f - t.ev.f))
         };
+        let f_type = dq > 0.0 && dq >= SWITCH_KAPPA * theta * theta;
+        let judge = |t: &Point| judge_by(t, dq);
         let mut step = step;
         let wanted = newton_on && computed_curvature;
         if wanted && slack > st.feasibility_tol && trace() {
             eprintln!("  newton on the active set: skipped, slack {slack:.2e}");
         }
         let t_newton = Instant::now();
-        let newton = (wanted && slack <= st.feasibility_tol)
-            .then(|| {
-                let h = model_hessian(&cur, &blocks, n, true);
-                let metric: Vec<f64> = (0..qp.n)
-                    .map(|i| if i < n { nlp.variable_scale(i).powi(-2) } else { 0.0 })
-                    .collect();
-                eqp::active_set_step(&qp, &h, &sol, &metric)
+        let unclipped = (wanted && slack <= st.feasibility_tol).then(|| {
+            let h = model_hessian(&cur, &blocks, n, true);
+            let metric: Vec<f64> = (0..qp.n)
+                .map(|i| {
+                    if i < n {
+                        nlp.variable_scale(i).powi(-2)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            (h, metric)
+        });
+        let newton = unclipped
+            .as_ref()
+            .and_then(|(h, metric)| {
+                eqp::active_set_step(&qp, h, &sol, metric)
                     .inspect_err(|why| {
                         if trace() {
-                            eprintln!("  newton on the active set: refused, {why:?}");
+                            eprintln!(
+                                "  newton on the active set: refused after {:.0} ms, {why:?}",
+                                t_newton.elapsed().as_secs_f64() * 1e3
+                            );
                         }
                     })
                     .ok()
             })
-            .flatten()
-            .and_then(|(eqp::Newton { x: de, shift }, alpha)| {
+            .and_then(|(eqp::Newton { x: de, shift }, alpha, active)| {
                 // Along the segment from the QP's step to Newton's, as far as the bounds
                 // and the region allow.
                 let reach = radius.min(newton_reach * step.max(1e-12));
@@ -604,9 +623,41 @@ pub fn solve<N: Nlp>(
                 // accepted on that alone, Newton steps broke rows by 1e-5 for a cost
                 // below the optimum, and `step` cycled there (365 iterations, not
                 // converged, against 297 without them).
-                let verdict = judge(&t).filter(|_| {
+                let holds = |t: &Point| {
                     violation(nlp, &t.gs) <= violation(nlp, &cur.gs).max(st.feasibility_tol)
-                });
+                };
+                // Against the decrease the unclipped model predicts for this step, not
+                // the QP's: with the rows' curvature in it, that is the cost's change
+                // along the rows, which a corrected step follows. Against the QP's
+                // prediction every corrected step was refused on a curved row (its
+                // cost then falls by λ·(what the correction restores) less than
+                // the uncorrected step's).
+                let predicted = |de: &[f64]| {
+                    let (h, _) = unclipped.as_ref().expect("a Newton step has its curvature");
+                    newton_decrease(&cur.ev.grad, h, de)
+                };
+                let mut verdict = judge_by(&t, predicted(&de)).filter(|_| holds(&t));
+                let mut t = t;
+                let mut de = de;
+                if verdict.is_none() && finite(&t) && st.newton_correction {
+                    if let Some((dc, tc)) = newton_correction(
+                        nlp, &cur, &t, &qp, &map, &active, unclipped.as_ref(), &scale, (&lo, &hi), &at,
+                    ) {
+                        let vc = judge_by(&tc, predicted(&dc)).filter(|_| holds(&tc));
+                        if trace() {
+                            eprintln!(
+                                "  newton correction: violation {:.3e} -> {:.3e}, cost change {:.3e}: {}",
+                                violation(nlp, &t.gs),
+                                violation(nlp, &tc.gs),
+                                tc.ev.f - cur.ev.f,
+                                if vc.is_some() { "accepted" } else { "rejected" }
+                            );
+                        }
+                        if vc.is_some() {
+                            (t, de, verdict) = (tc, dc, vc);
+                        }
+                    }
+                }
                 if trace() {
                     let mut diff: Vec<(usize, f64)> = (0..n)
                         .map(|i| (i, (de[i] - d[i]) / nlp.variable_scale(i)))
@@ -1486,6 +1537,103 @@ fn model_hessian(
         p.push((i, i, 1e-8));
     }
     p
+}
+
+/// The decrease `−(gᵀd + ½ dᵀHd)` that the model with curvature `h` (upper-triangular
+/// entries, over the QP's variables) predicts for the step `d` of the NLP's variables.
+fn newton_decrease(grad: &[f64], h: &[(usize, usize, f64)], d: &[f64]) -> f64 {
+    let n = d.len();
+    let lin: f64 = (0..n).map(|k| grad[k] * d[k]).sum();
+    let quad: f64 = h
+        .iter()
+        .filter(|&&(i, j, _)| i < n && j < n)
+        .map(|&(i, j, v)| if i == j { 0.5 } else { 1.0 } * v * d[i] * d[j])
+        .sum();
+    -(lin + quad)
+}
+
+/// The Newton trial `t` corrected to second order on its `active` set
+/// ([`eqp::correction`]): its step and the point, or nothing when the correction is
+/// refused or longer than the step it corrects.
+#[allow(clippy::too_many_arguments)]
+fn newton_correction<N: Nlp>(
+    nlp: &N,
+    cur: &Point,
+    t: &Point,
+    qp: &Qp,
+    map: &RowMap,
+    active: &[bool],
+    unclipped: Option<&(Vec<(usize, usize, f64)>, Vec<f64>)>,
+    scale: &[f64],
+    (lo, hi): (&[f64], &[f64]),
+    at: &impl Fn(Vec<f64>, bool) -> Point,
+) -> Option<(Vec<f64>, Point)> {
+    let (h, metric) = unclipped?;
+    let n = cur.x.len();
+    let de: Vec<f64> = (0..n).map(|i| t.x[i] - cur.x[i]).collect();
+    // What each row's linearisation at `cur` missed at the trial.
+    let mut missed: Vec<f64> = (0..t.gs.len()).map(|r| t.gs[r] - cur.gs[r]).collect();
+    for &(r, c, v) in &cur.ev.jac {
+        missed[r] -= v * scale[r] * de[c];
+    }
+    // On the held rows the correction aims at the QP's bound, which also takes up what
+    // the Newton solve itself left on them (the QP's rows are `J d ≤ b`, b = −excess,
+    // so the row there is `gs(cur) + b`); the other rows are not held.
+    let (mut eq_missed, mut in_missed) = (vec![0.0; qp.b_eq.len()], vec![0.0; qp.b_in.len()]);
+    for (k, &r) in map.rows.iter().enumerate() {
+        if map.eq_pos[k] != usize::MAX {
+            let q = map.eq_pos[k];
+            eq_missed[q] = t.gs[r] - cur.gs[r] - qp.b_eq[q];
+        } else {
+            let q = map.in_pos[k];
+            in_missed[q] = t.gs[r] - cur.gs[r] - qp.b_in[q];
+        }
+    }
+    if trace() {
+        let worst = (0..t.gs.len())
+            .max_by(|&a, &b| {
+                row_violation(nlp, a, t.gs[a]).total_cmp(&row_violation(nlp, b, t.gs[b]))
+            })
+            .unwrap_or(0);
+        let k = map.rows.iter().position(|&r| r == worst);
+        let held = k.map(|k| map.eq_pos[k] != usize::MAX || active[map.in_pos[k]]);
+        eprintln!(
+            "  newton correction: worst row {} {:.2e} (at the point {:.2e}, missed {:.2e}; in the QP {}, held {:?})",
+            nlp.row_label(worst),
+            t.gs[worst],
+            cur.gs[worst],
+            missed[worst],
+            k.is_some(),
+            held
+        );
+    }
+    let p = eqp::correction(qp, h, active, (&eq_missed, &in_missed), metric)
+        .inspect_err(|why| {
+            if trace() {
+                eprintln!("  newton correction: refused, {why:?}");
+            }
+        })
+        .ok()?;
+    // A correction longer than the step it corrects has left the region where the
+    // rows' curvature made it: late on `step` such corrections (4× the step, in cheap
+    // directions of the curvature's metric) raised the violation 2e-6 → 6e-5 (and taken
+    // least-norm in the region's metric instead, to 0.6).
+    let p = &p[..n];
+    if scaled_step(nlp, p) > scaled_step(nlp, &de) {
+        if trace() {
+            eprintln!(
+                "  newton correction: {:.2e} long against the step's {:.2e}, not taken",
+                scaled_step(nlp, p),
+                scaled_step(nlp, &de)
+            );
+        }
+        return None;
+    }
+    let x: Vec<f64> = (0..n)
+        .map(|i| (t.x[i] + p[i]).clamp(lo[i], hi[i]))
+        .collect();
+    let dc = (0..n).map(|i| x[i] - cur.x[i]).collect();
+    Some((dc, at(x, false)))
 }
 
 /// The largest β in [0, 1] for which `d + β (e − d)` stays within the bounds and a

@@ -875,6 +875,91 @@ fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
     assert!(clipped >= 3 * newton, "{clipped} clipped against {newton}");
 }
 
+/// The inequality-held saddle of [`TiltedSaddle`] on a curved row: min x² + y² − 4xy +
+/// 8x on x ≥ 1 + c (y − 2)². The minimum is still (1, 2), with multiplier 2; the
+/// Lagrangian's curvature [[2, −4], [−4, 2 + 4c]] is indefinite, its reduced curvature
+/// 2 + 4c positive.
+struct CurvedSaddle {
+    c: f64,
+}
+
+impl Nlp for CurvedSaddle {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y) = (v[0], v[1]);
+        NlpEval {
+            f: x * x + y * y - 4.0 * x * y + 8.0 * x,
+            grad: vec![2.0 * x - 4.0 * y + 8.0, 2.0 * y - 4.0 * x],
+            g: vec![1.0 + self.c * (y - 2.0).powi(2) - x],
+            jac: vec![(0, 0, -1.0), (0, 1, 2.0 * self.c * (y - 2.0))],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        Some(vec![vec![2.0, -4.0, -4.0, 2.0 + 2.0 * self.c * w[0]]])
+    }
+}
+
+#[test]
+fn a_newton_step_that_breaks_a_curved_row_is_corrected_and_taken() {
+    let solve_with = |newton_correction: bool| {
+        let st = Settings {
+            max_iterations: 100,
+            curvature_window: Some(0),
+            initial_radius: 5.0,
+            active_set_newton: true,
+            newton_correction,
+            ..Default::default()
+        };
+        // On the row, 0.002 short of the minimum along it: the Newton step along the
+        // row's tangent breaks it by c · 0.002² · 2 (the first step's multiplier is
+        // still 0, so it overshoots twofold), far above the tolerance of 1e-7.
+        let p = CurvedSaddle { c: 0.5 };
+        let r = solve(&p, &[1.000_002, 1.998], &st, |_| true);
+        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
+        assert!(
+            off < 3e-6,
+            "{newton_correction}: {:?} after {}",
+            r.x,
+            r.iterations
+        );
+        r.history.iter().map(|h| h.violation).fold(0.0, f64::max)
+    };
+    // Corrected, every Newton step is taken and every iterate stays on the row;
+    // uncorrected, the first is refused for the violation it makes, and the QP's step
+    // (which the filter lets trade violation for cost) leaves the row by 3.6e-6.
+    let (corrected, uncorrected) = (solve_with(true), solve_with(false));
+    assert!(
+        corrected <= 1e-7,
+        "corrected: violation up to {corrected:.2e}"
+    );
+    assert!(
+        uncorrected > 1e-6,
+        "uncorrected: violation up to {uncorrected:.2e}"
+    );
+}
+
 /// min Σ (xᵢ − 2)² with −10 ≤ x ≤ 10 (x₂, x₃ ≤ 1), x₀ + x₁ ≤ 1.5 and `far` rows that
 /// never come near binding: the optimum is (0.75, 0.75, 1, 1), on two upper bounds and
 /// one row that start 1 and 1.5 from binding, beyond the step QPs' screen.
