@@ -14,8 +14,13 @@
 //! definite (a dense eigendecomposition of the KKT matrix: 611 positive, 259 negative),
 //! but the Newton steps, 20-50× the QP's and mostly along the phase durations and force
 //! weights, broke rows by 1e-2-0.5. Held to a reach of their own and to no increase of
-//! the violation, 23 of 170 were accepted: 278 iterations against 297, but 280.9 s
-//! against 249.1 s. So the solver leaves it off by default (`Settings::active_set_newton`).
+//! the violation, 23 of 170 were accepted: 278 iterations against 297.
+//!
+//! Session 19 added the second-order correction ([`correction`]) and a residual test
+//! per row in the QP's scaling (a residual relative to the whole right-hand side had let
+//! the step break linear rows by 2e-5). Then `step` converges in 184 iterations against
+//! 297 (223 s against 341 s, the same day); on walk the solve is refused at nearly every
+//! iteration (rows left 3e-4 off at any shift), so it changes nothing there.
 
 use super::qp::{Qp, QpSolution};
 use clarabel::algebra::CscMatrix;
@@ -119,7 +124,7 @@ pub fn newton_step(
     // norm (which leaves the step alone): rows in their units run from 1e-3 (a foot's
     // `y` closure) to 4.6e4 (acceleration continuity) on `step`. A row left without a
     // free variable cannot be moved and is left out.
-    let reduced: Vec<(Vec<(usize, f64)>, f64, f64)> = rows
+    let reduced: Vec<UnitRow> = rows
         .iter()
         .filter_map(|(a, b)| {
             let mut bt = *b;
@@ -382,6 +387,10 @@ const REFINEMENTS: usize = 5;
 
 /// Passes of [`equilibration`] (Ruiz's converges to within a few per cent in ten).
 const EQUILIBRATION_PASSES: usize = 10;
+
+/// An active row over the free variables, scaled to unit norm: its entries (by free
+/// slot), its constant and the norm it was divided by.
+type UnitRow = (Vec<(usize, f64)>, f64, f64);
 
 /// A step from [`newton_step`]: the QP's variables, and the shift its curvature needed.
 pub struct Newton {

@@ -143,9 +143,11 @@ pub struct Settings {
     /// it, without the final restoration.
     pub deadline: Option<Instant>,
     /// Whether, with the computed curvature, each step first tries the Newton step on
-    /// the step QP's active set with the unclipped curvature (see `eqp`; also
-    /// `MULTICONTACT_NEWTON=1`). Off by default: on `step` it saved 19 of 297
-    /// iterations and cost 32 s more (README, session 18).
+    /// the step QP's active set with the unclipped curvature (see `eqp`;
+    /// `MULTICONTACT_NEWTON=0` or `=1` overrides it). On by default since session 19:
+    /// with its second-order correction, cold `step` converges in 184 iterations
+    /// against 297 (223 s against 341 s); on walk it is refused at almost every
+    /// iteration, for about 0.5 s each (README, session 19).
     pub active_set_newton: bool,
     /// Whether a rejected Newton step on the active set is corrected to second order
     /// on its rows and tried again (see `eqp::correction`).
@@ -169,7 +171,7 @@ impl Default for Settings {
             augment_curvature: true,
             screen: true,
             deadline: None,
-            active_set_newton: false,
+            active_set_newton: true,
             newton_correction: true,
         }
     }
@@ -340,8 +342,12 @@ pub fn solve<N: Nlp>(
     let mut timed_out = false;
     // How far the Newton step on the active set may reach, in lengths of the QP's step.
     let mut newton_reach = NEWTON_REACH_START;
-    // `MULTICONTACT_NEWTON` turns the Newton step on, for comparing runs.
-    let newton_on = st.active_set_newton || std::env::var_os("MULTICONTACT_NEWTON").is_some();
+    // `MULTICONTACT_NEWTON=0` / `=1` turns the Newton step off or on, for comparing runs.
+    let newton_on = match std::env::var("MULTICONTACT_NEWTON").as_deref() {
+        Ok("0") => false,
+        Ok(_) => true,
+        Err(_) => st.active_set_newton,
+    };
     for it in 0..st.max_iterations {
         if late() {
             timed_out = true;
@@ -1552,6 +1558,10 @@ fn newton_decrease(grad: &[f64], h: &[(usize, usize, f64)], d: &[f64]) -> f64 {
     -(lin + quad)
 }
 
+/// The unclipped model's curvature (upper-triangular entries over the QP's variables)
+/// and the region's metric per variable, as the Newton step on the active set uses them.
+type Unclipped = (Vec<(usize, usize, f64)>, Vec<f64>);
+
 /// The Newton trial `t` corrected to second order on its `active` set
 /// ([`eqp::correction`]): its step and the point, or nothing when the correction is
 /// refused or longer than the step it corrects.
@@ -1563,7 +1573,7 @@ fn newton_correction<N: Nlp>(
     qp: &Qp,
     map: &RowMap,
     active: &[bool],
-    unclipped: Option<&(Vec<(usize, usize, f64)>, Vec<f64>)>,
+    unclipped: Option<&Unclipped>,
     scale: &[f64],
     (lo, hi): (&[f64], &[f64]),
     at: &impl Fn(Vec<f64>, bool) -> Point,
