@@ -763,13 +763,15 @@ fn a_reoptimising_correction_keeps_the_active_rows_the_model_keeps() {
 /// the model's curvature along y 3, so the steps fall short by a third each time; moved
 /// onto the row's normal first, the negative curvature costs the null space nothing.
 ///
-/// `TiltedSaddle::Inequality` is `min x² + y² − 4xy + 8x` on `x ≥ 1`, which the
-/// augmentation leaves alone (only equalities are held): at (1, 2) the row binds with
-/// multiplier 2, and the curvatures are as above.
+/// `TiltedSaddle::Inequality { c: 0.0 }` is `min x² + y² − 4xy + 8x` on `x ≥ 1`, which
+/// the augmentation leaves alone (only equalities are held): at (1, 2) the row binds with
+/// multiplier 2, and the curvatures are as above. With `c` the row is curved,
+/// `x ≥ 1 + c (y − 2)²`: the minimum stays (1, 2) with multiplier 2, the Lagrangian's
+/// curvature is [[2, −4], [−4, 2 + 4c]] and the reduced curvature 2 + 4c.
 #[derive(Clone, Copy)]
 enum TiltedSaddle {
     Equality,
-    Inequality,
+    Inequality { c: f64 },
 }
 
 impl Nlp for TiltedSaddle {
@@ -796,21 +798,31 @@ impl Nlp for TiltedSaddle {
     }
     fn eval(&self, v: &[f64], _: bool) -> NlpEval {
         let (x, y) = (v[0], v[1]);
-        // The row `side · (x − 1) ≤ 0` (or `= 0`), and the tilt that makes it bind.
-        let (side, tilt) = match self {
-            TiltedSaddle::Equality => (1.0, 0.0),
-            TiltedSaddle::Inequality => (-1.0, 8.0),
+        let (g, jac, tilt) = match *self {
+            TiltedSaddle::Equality => (x - 1.0, vec![(0, 0, 1.0)], 0.0),
+            TiltedSaddle::Inequality { c } => {
+                // The straight row (c = 0) depends on x alone.
+                let mut jac = vec![(0, 0, -1.0)];
+                if c != 0.0 {
+                    jac.push((0, 1, 2.0 * c * (y - 2.0)));
+                }
+                (1.0 + c * (y - 2.0).powi(2) - x, jac, 8.0)
+            }
         };
         NlpEval {
             f: x * x + y * y - 4.0 * x * y + tilt * x,
             grad: vec![2.0 * x - 4.0 * y + tilt, 2.0 * y - 4.0 * x],
-            g: vec![side * (x - 1.0)],
-            jac: vec![(0, 0, side)],
+            g: vec![g],
+            jac,
             hess: vec![],
         }
     }
-    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
-        Some(vec![vec![2.0, -4.0, -4.0, 2.0]])
+    fn lagrangian_hessians(&self, _: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let c = match *self {
+            TiltedSaddle::Equality => 0.0,
+            TiltedSaddle::Inequality { c } => c,
+        };
+        Some(vec![vec![2.0, -4.0, -4.0, 2.0 + 2.0 * c * w[0]]])
     }
 }
 
@@ -859,7 +871,12 @@ fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
             active_set_newton,
             ..Default::default()
         };
-        let r = solve(&TiltedSaddle::Inequality, &[1.0, 0.0], &st, |_| true);
+        let r = solve(
+            &TiltedSaddle::Inequality { c: 0.0 },
+            &[1.0, 0.0],
+            &st,
+            |_| true,
+        );
         assert_eq!(r.status, Status::Converged, "{:?}", r.x);
         let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
         assert!(
@@ -873,51 +890,6 @@ fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
     let (newton, clipped) = (solve_with(true), solve_with(false));
     assert!(newton <= 3, "{newton} iterations with the Newton step");
     assert!(clipped >= 3 * newton, "{clipped} clipped against {newton}");
-}
-
-/// The inequality-held saddle of [`TiltedSaddle`] on a curved row: min x² + y² − 4xy +
-/// 8x on x ≥ 1 + c (y − 2)². The minimum is still (1, 2), with multiplier 2; the
-/// Lagrangian's curvature [[2, −4], [−4, 2 + 4c]] is indefinite, its reduced curvature
-/// 2 + 4c positive.
-struct CurvedSaddle {
-    c: f64,
-}
-
-impl Nlp for CurvedSaddle {
-    fn n(&self) -> usize {
-        2
-    }
-    fn m(&self) -> usize {
-        1
-    }
-    fn lower(&self) -> &[f64] {
-        &[-10.0; 2]
-    }
-    fn upper(&self) -> &[f64] {
-        &[10.0; 2]
-    }
-    fn is_equality(&self, _: usize) -> bool {
-        false
-    }
-    fn has_cost_hessian(&self) -> bool {
-        true
-    }
-    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
-        vec![(vec![0, 1], 0..1)]
-    }
-    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
-        let (x, y) = (v[0], v[1]);
-        NlpEval {
-            f: x * x + y * y - 4.0 * x * y + 8.0 * x,
-            grad: vec![2.0 * x - 4.0 * y + 8.0, 2.0 * y - 4.0 * x],
-            g: vec![1.0 + self.c * (y - 2.0).powi(2) - x],
-            jac: vec![(0, 0, -1.0), (0, 1, 2.0 * self.c * (y - 2.0))],
-            hess: vec![],
-        }
-    }
-    fn lagrangian_hessians(&self, _: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
-        Some(vec![vec![2.0, -4.0, -4.0, 2.0 + 2.0 * self.c * w[0]]])
-    }
 }
 
 #[test]
@@ -934,7 +906,7 @@ fn a_newton_step_that_breaks_a_curved_row_is_corrected_and_taken() {
         // On the row, 0.002 short of the minimum along it: the Newton step along the
         // row's tangent breaks it by c · 0.002² · 2 (the first step's multiplier is
         // still 0, so it overshoots twofold), far above the tolerance of 1e-7.
-        let p = CurvedSaddle { c: 0.5 };
+        let p = TiltedSaddle::Inequality { c: 0.5 };
         let r = solve(&p, &[1.000_002, 1.998], &st, |_| true);
         assert_eq!(r.status, Status::Converged, "{:?}", r.x);
         let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
