@@ -606,6 +606,7 @@ pub fn solve<N: Nlp>(
                     .ok()
             })
             .and_then(|(eqp::Newton { x: de, shift }, alpha, active)| {
+                let curvature = unclipped.as_ref()?;
                 // Along the segment from the QP's step to Newton's, as far as the bounds
                 // and the region allow.
                 let reach = radius.min(newton_reach * step.max(1e-12));
@@ -638,16 +639,13 @@ pub fn solve<N: Nlp>(
                 // prediction every corrected step was refused on a curved row (its
                 // cost then falls by λ·(what the correction restores) less than
                 // the uncorrected step's).
-                let predicted = |de: &[f64]| {
-                    let (h, _) = unclipped.as_ref().expect("a Newton step has its curvature");
-                    newton_decrease(&cur.ev.grad, h, de)
-                };
+                let predicted = |de: &[f64]| newton_decrease(&cur.ev.grad, &curvature.0, de);
                 let mut verdict = judge_by(&t, predicted(&de)).filter(|_| holds(&t));
                 let mut t = t;
                 let mut de = de;
                 if verdict.is_none() && finite(&t) && st.newton_correction {
                     if let Some((dc, tc)) = newton_correction(
-                        nlp, &cur, &t, &qp, &map, &active, unclipped.as_ref(), &scale, (&lo, &hi), &at,
+                        nlp, &cur, &t, &qp, &map, &active, curvature, &scale, (&lo, &hi), &at,
                     ) {
                         let vc = judge_by(&tc, predicted(&dc)).filter(|_| holds(&tc));
                         if trace() {
@@ -1573,19 +1571,14 @@ fn newton_correction<N: Nlp>(
     qp: &Qp,
     map: &RowMap,
     active: &[bool],
-    unclipped: Option<&Unclipped>,
+    unclipped: &Unclipped,
     scale: &[f64],
     (lo, hi): (&[f64], &[f64]),
     at: &impl Fn(Vec<f64>, bool) -> Point,
 ) -> Option<(Vec<f64>, Point)> {
-    let (h, metric) = unclipped?;
+    let (h, metric) = unclipped;
     let n = cur.x.len();
     let de: Vec<f64> = (0..n).map(|i| t.x[i] - cur.x[i]).collect();
-    // What each row's linearisation at `cur` missed at the trial.
-    let mut missed: Vec<f64> = (0..t.gs.len()).map(|r| t.gs[r] - cur.gs[r]).collect();
-    for &(r, c, v) in &cur.ev.jac {
-        missed[r] -= v * scale[r] * de[c];
-    }
     // On the held rows the correction aims at the QP's bound, which also takes up what
     // the Newton solve itself left on them (the QP's rows are `J d ≤ b`, b = −excess,
     // so the row there is `gs(cur) + b`); the other rows are not held.
@@ -1600,6 +1593,11 @@ fn newton_correction<N: Nlp>(
         }
     }
     if trace() {
+        // What the worst row's linearisation at `cur` missed at the trial.
+        let mut missed: Vec<f64> = (0..t.gs.len()).map(|r| t.gs[r] - cur.gs[r]).collect();
+        for &(r, c, v) in &cur.ev.jac {
+            missed[r] -= v * scale[r] * de[c];
+        }
         let worst = (0..t.gs.len())
             .max_by(|&a, &b| {
                 row_violation(nlp, a, t.gs[a]).total_cmp(&row_violation(nlp, b, t.gs[b]))
