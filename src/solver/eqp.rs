@@ -304,15 +304,17 @@ fn solve_kkt(
     // variables (up to 7e8 × their step on `step`), and a residual relative to that
     // broke linear equality rows by 2e-5, 200× the feasibility tolerance.
     let big = rhs[..nf].iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    let misfit = |r: &[f64]| -> f64 {
-        let vars = r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs())) / (RESIDUAL * big);
-        let rows = r[nf..]
+    let largest = |r: &[f64]| r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // The worst row's residual in the QP's scaling, and which row it is.
+    let worst_row = |r: &[f64]| {
+        r[nf..]
             .iter()
             .zip(norms)
-            .fold(0.0f64, |m, (v, n)| m.max((v * n).abs()))
-            / ROW_RESIDUAL;
-        vars.max(rows)
+            .map(|(v, n)| (v * n).abs())
+            .enumerate()
+            .fold((0, 0.0f64), |a, (i, v)| if v > a.1 { (i, v) } else { a })
     };
+    let misfit = |r: &[f64]| (largest(r) / (RESIDUAL * big)).max(worst_row(r).1 / ROW_RESIDUAL);
     let mut y = solve(rhs);
     let mut r = residual(&y);
     for _ in 0..REFINEMENTS {
@@ -330,14 +332,8 @@ fn solve_kkt(
     // side is that small (on walk's larger matrices refinement stalled at 15-300).
     let m = misfit(&r);
     if !m.is_finite() || m > ROW_SLACK {
-        if std::env::var_os("MULTICONTACT_TRACE").is_some() {
-            let vars = r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let (row, worst) = r[nf..]
-                .iter()
-                .zip(norms)
-                .map(|(v, n)| (v * n).abs())
-                .enumerate()
-                .fold((0, 0.0f64), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+        if super::trace() {
+            let (vars, (row, worst)) = (largest(&r), worst_row(&r));
             eprintln!(
                 "  kkt residual: variables {vars:.2e} (rhs {big:.2e}), worst row {row} of {} {worst:.2e} (norm {:.2e}, rhs {:.2e})",
                 k.n - nf,
