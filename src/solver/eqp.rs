@@ -82,8 +82,12 @@ pub fn newton_step(
 ) -> Result<Newton, Refused> {
     let nv = qp.n;
     let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    let mut origins: Vec<Origin> = Vec::new();
     let mut fixed = vec![false; nv];
-    let mut gather = |entries: &[Entry], b: &[f64], keep: &dyn Fn(usize) -> bool| {
+    let mut gather = |entries: &[Entry],
+                      b: &[f64],
+                      keep: &dyn Fn(usize) -> bool,
+                      origin: fn(usize) -> Origin| {
         let mut by_row: Vec<Vec<(usize, f64)>> = vec![Vec::new(); b.len()];
         for &(r, c, v) in entries {
             if v != 0.0 {
@@ -98,11 +102,12 @@ pub fn newton_step(
                 fixed[c] = true;
             } else {
                 rows.push((a, b[r]));
+                origins.push(origin(r));
             }
         }
     };
-    gather(&qp.eq, &qp.b_eq, &|_| true);
-    gather(&qp.ineq, &qp.b_in, &|k| active[k]);
+    gather(&qp.eq, &qp.b_eq, &|_| true, Origin::Equality);
+    gather(&qp.ineq, &qp.b_in, &|k| active[k], Origin::Inequality);
     // Slack columns carry no curvature: they stay where the QP put them (the caller asks
     // for this step only when they are ~0).
     let mut curved = vec![false; nv];
@@ -124,9 +129,10 @@ pub fn newton_step(
     // norm (which leaves the step alone): rows in their units run from 1e-3 (a foot's
     // `y` closure) to 4.6e4 (acceleration continuity) on `step`. A row left without a
     // free variable cannot be moved and is left out.
-    let reduced: Vec<UnitRow> = rows
+    let (reduced, origins): (Vec<UnitRow>, Vec<Origin>) = rows
         .iter()
-        .filter_map(|(a, b)| {
+        .zip(origins)
+        .filter_map(|((a, b), origin)| {
             let mut bt = *b;
             let mut af = Vec::new();
             for &(c, v) in a {
@@ -138,10 +144,10 @@ pub fn newton_step(
             let norm = af.iter().map(|(_, v)| v * v).sum::<f64>().sqrt();
             (norm > 0.0).then(|| {
                 let unit = af.into_iter().map(|(k, v)| (k, v / norm)).collect();
-                (unit, bt / norm, norm)
+                ((unit, bt / norm, norm), origin)
             })
         })
-        .collect();
+        .unzip();
     let size = nf + reduced.len();
     // The right-hand side, with the fixed variables' terms moved over.
     let mut rhs = vec![0.0; size];
@@ -225,7 +231,10 @@ pub fn newton_step(
             // twice running is not the curvature's doing: on walk every shift then
             // failed alike (rows left 3e-4 off), ten factorisations per iteration.
             Err(why) => {
-                if matches!(why, Refused::Residual(_)) {
+                if let Refused::Residual { row, .. } = why {
+                    if inaccurate == 0 && super::trace() {
+                        describe_row(qp, sol, &reduced, &origins, row);
+                    }
                     inaccurate += 1;
                     if inaccurate == 2 {
                         return Err(why);
@@ -341,9 +350,79 @@ fn solve_kkt(
                 rhs.get(nf + row).copied().unwrap_or(0.0)
             );
         }
-        return Err(Refused::Residual(m));
+        return Err(Refused::Residual {
+            misfit: m,
+            row: worst_row(&r).0,
+        });
     }
     Ok(y)
+}
+
+/// Where a reduced row comes from: the QP's equality or inequality row of that index.
+#[derive(Debug, Clone, Copy)]
+enum Origin {
+    Equality(usize),
+    Inequality(usize),
+}
+
+/// Traces reduced row `row` of a solve that missed it: its QP row (named when the QP is
+/// labelled, `MULTICONTACT_QP_DUMP`), slack and multiplier at the QP's solution, and the
+/// other active row most nearly parallel to it over the free variables, with its
+/// constant. Two parallel rows whose constants differ cannot both hold: the regularised
+/// solve then splits the difference, and each misses by half of it.
+fn describe_row(qp: &Qp, sol: &QpSolution, reduced: &[UnitRow], origins: &[Origin], row: usize) {
+    let (Some(unit), Some(&origin)) = (reduced.get(row), origins.get(row)) else {
+        return;
+    };
+    let nv = qp.n;
+    let slack_of = |o: Origin| match o {
+        Origin::Equality(r) => {
+            let ax = product(&qp.eq, &sol.x, qp.b_eq.len());
+            (
+                qp.eq_labels.get(r).cloned(),
+                qp.b_eq[r] - ax[r],
+                sol.z_eq[r],
+            )
+        }
+        Origin::Inequality(r) => {
+            let ax = product(&qp.ineq, &sol.x, qp.b_in.len());
+            (
+                qp.in_labels.get(r).cloned(),
+                qp.b_in[r] - ax[r],
+                sol.z_in[r],
+            )
+        }
+    };
+    // Free slots number fewer than the QP's variables.
+    let mut dense = vec![0.0; nv];
+    for &(k, v) in &unit.0 {
+        dense[k] = v;
+    }
+    let parallel = reduced
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != row)
+        .map(|(i, other)| {
+            let dot: f64 = other.0.iter().map(|&(k, v)| v * dense[k]).sum();
+            (i, dot)
+        })
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let line = |o: Origin, u: &UnitRow| {
+        let (label, slack, z) = slack_of(o);
+        format!(
+            "{o:?} {} (unit constant {:.3e}, norm {:.2e}; slack at the QP's solution {slack:.2e}, multiplier {z:.2e})",
+            label.unwrap_or_default(),
+            u.1,
+            u.2
+        )
+    };
+    eprintln!("  kkt worst row: {}", line(origin, unit));
+    if let Some((i, dot)) = parallel {
+        eprintln!(
+            "  kkt most parallel row (cosine {dot:+.9}): {}",
+            line(origins[i], &reduced[i])
+        );
+    }
 }
 
 /// Ruiz's symmetric equilibration: D with every row and column of D K D at most 1 in
@@ -406,8 +485,9 @@ pub enum Refused {
         free: usize,
         rows: usize,
     },
-    /// The solve's residual against its tolerance (above 1: see [`solve_kkt`]).
-    Residual(f64),
+    /// The solve's residual against its tolerance (above 1: see [`solve_kkt`]), and the
+    /// active row (in the order of the reduced rows) that misses most.
+    Residual { misfit: f64, row: usize },
 }
 
 /// The Newton step on the QP's active set ([`newton_step`]), with the rows it would
@@ -422,21 +502,43 @@ pub fn active_set_step(
     metric: &[f64],
 ) -> Result<(Newton, f64, Vec<bool>), Refused> {
     let mut active = active_rows(qp, sol);
-    let m = qp.b_in.len();
     let mut newton = newton_step(qp, h, sol, &active, metric)?;
     for _ in 0..REPAIRS {
-        let ax = product(&qp.ineq, &newton.x, m);
-        let mut broken = 0;
-        for k in 0..m {
-            if !active[k] && ax[k] > qp.b_in[k] + AT_BOUND * (1.0 + qp.b_in[k].abs()) {
-                active[k] = true;
-                broken += 1;
-            }
-        }
-        if broken == 0 {
+        let broken = broken_rows(qp, &sol.x, &newton.x, &active);
+        if broken.is_empty() {
             break;
         }
-        newton = newton_step(qp, h, sol, &active, metric)?;
+        // All the rows the step breaks at once, else only the one it meets first (a
+        // primal active-set method's choice): on walk a step that pushed a remainder's
+        // epigraph variable under its floor broke that floor and the opposite
+        // remainder row together, and both held with the row that binds made the rows
+        // inconsistent. When neither solves, the ratio test cuts the step at its first
+        // broken row.
+        let first = broken[0].0;
+        let attempt = |rows: &mut dyn Iterator<Item = usize>| {
+            let mut with = active.clone();
+            for k in rows {
+                with[k] = true;
+            }
+            newton_step(qp, h, sol, &with, metric).map(|n| (n, with))
+        };
+        match attempt(&mut broken.iter().map(|b| b.0))
+            .or_else(|_| attempt(&mut std::iter::once(first)))
+        {
+            Ok((n, with)) => {
+                newton = n;
+                active = with;
+            }
+            Err(why) => {
+                if super::trace() {
+                    eprintln!(
+                        "  newton on the active set: {} broken rows not repaired ({why:?}); cut at the first",
+                        broken.len()
+                    );
+                }
+                break;
+            }
+        }
     }
     let alpha = ratio(qp, &sol.x, &newton.x, &active);
     for (x, x0) in newton.x.iter_mut().zip(&sol.x) {
@@ -482,6 +584,25 @@ pub fn correction(
     newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
 
+/// The inequality rows not `held` that the step from `from` to `to` leaves beyond
+/// [`AT_BOUND`] at `to`, each with the fraction of the step at which it meets its
+/// bound, first met first.
+fn broken_rows(qp: &Qp, from: &[f64], to: &[f64], held: &[bool]) -> Vec<(usize, f64)> {
+    let m = qp.b_in.len();
+    let (af, at) = (product(&qp.ineq, from, m), product(&qp.ineq, to, m));
+    let mut broken: Vec<(usize, f64)> = (0..m)
+        .filter_map(|k| {
+            let bound = qp.b_in[k] + AT_BOUND * (1.0 + qp.b_in[k].abs());
+            (!held[k] && at[k] > bound).then(|| {
+                let room = (bound - af[k]).max(0.0);
+                (k, room / (at[k] - af[k]))
+            })
+        })
+        .collect();
+    broken.sort_by(|a, b| a.1.total_cmp(&b.1));
+    broken
+}
+
 /// How many times [`active_set_step`] adds the rows its step breaks and solves again.
 const REPAIRS: usize = 3;
 
@@ -490,18 +611,9 @@ const REPAIRS: usize = 3;
 /// at both ends (up to the regularisation's δ·y, which a ratio test taken on them
 /// turned into α = 0 on `step`).
 pub fn ratio(qp: &Qp, from: &[f64], to: &[f64], held: &[bool]) -> f64 {
-    let m = qp.b_in.len();
-    let dir: Vec<f64> = to.iter().zip(from).map(|(a, b)| a - b).collect();
-    let (af, ad) = (product(&qp.ineq, from, m), product(&qp.ineq, &dir, m));
-    let mut alpha = 1.0f64;
-    for k in (0..m).filter(|&k| !held[k]) {
-        if ad[k] > 0.0 {
-            let bound = qp.b_in[k] + AT_BOUND * (1.0 + qp.b_in[k].abs());
-            let room = (bound - af[k]).max(0.0);
-            alpha = alpha.min(room / ad[k]);
-        }
-    }
-    alpha
+    broken_rows(qp, from, to, held)
+        .first()
+        .map_or(1.0, |&(_, alpha)| alpha)
 }
 
 /// `A x` for sparse entries of A with `m` rows.

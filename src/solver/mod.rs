@@ -152,6 +152,11 @@ pub struct Settings {
     /// Whether a rejected Newton step on the active set is corrected to second order
     /// on its rows and tried again (see `eqp::correction`).
     pub newton_correction: bool,
+    /// The scaled violation a converged point is projected down to (see `restore`):
+    /// convergence asks `feasibility_tol` of the rows scaled by their units, which on
+    /// the walker allows 6e-5 N of friction (scale m g, 590 N), and converged `step`
+    /// left 5.4e-6 N; a plan is to hold its inequalities to 1e-6 in their own units.
+    pub polish_tol: f64,
 }
 
 impl Default for Settings {
@@ -173,6 +178,7 @@ impl Default for Settings {
             deadline: None,
             active_set_newton: true,
             newton_correction: true,
+            polish_tol: 1e-10,
         }
     }
 }
@@ -537,7 +543,22 @@ pub fn solve<N: Nlp>(
             && complementarity <= st.complementarity_tol;
         if converged {
             status = Status::Converged;
-            let rec = record(it, &cur, viol, 0.0, radius, mu, merit, true, start);
+            // The projection's steps are of the order of the violation (1e-7 at most),
+            // so the multipliers and the cost stay what the tests above accepted.
+            if viol > st.polish_tol {
+                cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st.polish_tol);
+            }
+            let rec = record(
+                it,
+                &cur,
+                violation(nlp, &cur.gs),
+                0.0,
+                radius,
+                mu,
+                merit,
+                true,
+                start,
+            );
             progress(&rec);
             history.push(rec);
             break;
@@ -1025,7 +1046,7 @@ pub fn solve<N: Nlp>(
         // Stopped short of a KKT point with rows still violated (the filter lets
         // iterates run slightly infeasible): project back onto the constraints, so the
         // plan a user gets holds its rows whenever a nearby point does.
-        cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st);
+        cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st.feasibility_tol);
     }
     let mut result = finish(nlp, cur, status, iterations, start, history);
     result.timed_out = timed_out;
@@ -1195,7 +1216,8 @@ fn projection(p: &Point, jac: &[(usize, usize, f64)]) -> Point {
 }
 
 /// Newton projection onto the constraints from `cur`: repeated smallest steps onto their
-/// linearisation (min ½‖p‖² s.t. g + J p ≤ 0 / = 0), kept while the violation falls.
+/// linearisation (min ½‖p‖² s.t. g + J p ≤ 0 / = 0), kept while the violation falls,
+/// until it is at most `target`.
 #[allow(clippy::too_many_arguments)]
 fn restore<N: Nlp>(
     nlp: &N,
@@ -1205,7 +1227,7 @@ fn restore<N: Nlp>(
     scale: &[f64],
     lo: &[f64],
     hi: &[f64],
-    st: &Settings,
+    target: f64,
 ) -> Point {
     let n = nlp.n();
     let none = vec![false; eq.len()];
@@ -1216,21 +1238,32 @@ fn restore<N: Nlp>(
     let mut slow = 0;
     for _ in 0..20 {
         let before = violation(nlp, &cur.gs);
-        if before <= st.feasibility_tol || radius < 1e-9 {
+        if before <= target || radius < 1e-9 {
             break;
         }
-        let proj = projection(&cur, &cur.ev.jac);
+        // Solved for p / v, v the violation: p is of the order of v, so ½‖p‖² is of
+        // v², far under the QP's tolerance when v is 1e-8 (it moved HS71's converged
+        // point by 4e-6 and its cost by 1e-4). In units of v every quantity is of
+        // order 1 and the minimiser is the same; weighting ½‖p‖² by 1/v² instead
+        // made Clarabel report the QP dual infeasible.
+        let v = before.max(1e-12);
+        let mut proj = projection(&cur, &cur.ev.jac);
+        for x in proj.x.iter_mut().chain(proj.gs.iter_mut()) {
+            *x /= v;
+        }
+        let (lo_v, hi_v): (Vec<f64>, Vec<f64>) =
+            lo.iter().zip(hi).map(|(l, h)| (l / v, h / v)).unzip();
         let (qp, _) = build_qp(
             nlp,
             &proj,
             &[],
             eq,
             scale,
-            lo,
-            hi,
-            radius,
+            &lo_v,
+            &hi_v,
+            radius / v,
             1e6,
-            radius,
+            radius / v,
             &none,
             None,
             0.0,
@@ -1240,10 +1273,13 @@ fn restore<N: Nlp>(
             sol.status,
             clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
         ) {
+            if trace() {
+                eprintln!("  restore (radius {radius:.0e}): QP {:?}", sol.status);
+            }
             break;
         }
         let x: Vec<f64> = (0..n)
-            .map(|i| (cur.x[i] + sol.x[i]).clamp(lo[i], hi[i]))
+            .map(|i| (cur.x[i] + v * sol.x[i]).clamp(lo[i], hi[i]))
             .collect();
         let next = at(x, true);
         let after = violation(nlp, &next.gs);

@@ -20,6 +20,12 @@ fn assert_converged(r: &SolveResult) {
         r.iterations,
         r.x
     );
+    // A converged point is projected onto its rows (`Settings::polish_tol`).
+    assert!(
+        r.violation <= Settings::default().polish_tol,
+        "violation {:.3e} at a converged point",
+        r.violation
+    );
 }
 
 /// That the solve converged to HS71's minimiser (to 1e-5 in each coordinate).
