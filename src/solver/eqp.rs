@@ -21,6 +21,11 @@
 //! the step break linear rows by 2e-5). Then `step` converges in 184 iterations against
 //! 297 (223 s against 341 s, the same day); on walk the solve is refused at nearly every
 //! iteration (rows left 3e-4 off at any shift), so it changes nothing there.
+//!
+//! Session 20 found why (`describe_row`): the repair held two opposite rows of a
+//! friction remainder's epigraph with the epigraph variable fixed by its floor, which
+//! the Newton step had broken too. The repair now falls back to the first row the step
+//! breaks (see [`active_set_step`]).
 
 use super::qp::{Qp, QpSolution};
 use clarabel::algebra::CscMatrix;
@@ -784,5 +789,52 @@ mod tests {
             ratio(&p, &[0.0, 0.5, 0.5], &[1e-6, 1.0, 0.0], &[true, false]),
             1.0
         );
+    }
+
+    #[test]
+    fn a_repair_whose_rows_are_inconsistent_adds_only_the_first_broken_row() {
+        // Walk's remainder pair: u − r ≤ 0 binds (row 0), −u − r ≤ 0 does not (row 1),
+        // and r ≥ 0.3 (row 2). On row 0 the cost ½(u² + r²) + u + r is least at
+        // u = r = −1, which breaks row 2 first (at 2/15 of the way) and row 1 at 1/3
+        // of it. Held together, row 2 fixes r at 0.5, and rows 0 and 1 then ask
+        // u = 0.5 and u = −0.5.
+        let p = Qp {
+            n: 2,
+            p: vec![(0, 0, 1.0), (1, 1, 1.0)],
+            q: vec![1.0, 1.0],
+            ineq: vec![
+                (0, 0, 1.0),
+                (0, 1, -1.0),
+                (1, 0, -1.0),
+                (1, 1, -1.0),
+                (2, 1, -1.0),
+            ],
+            b_in: vec![0.0, 0.0, -0.3],
+            ..Default::default()
+        };
+        let h = p.p.clone();
+        let sol = QpSolution {
+            x: vec![0.5, 0.5],
+            z_eq: vec![],
+            z_in: vec![1.0, 0.0, 0.0],
+            status: SolverStatus::Solved,
+            iterations: 0,
+            first_status: None,
+        };
+        let mut all = active_rows(&p, &sol);
+        assert_eq!(all, vec![true, false, false]);
+        all[1] = true;
+        all[2] = true;
+        assert!(matches!(
+            newton_step(&p, &h, &sol, &all, &[1.0; 2]),
+            Err(Refused::Residual { .. })
+        ));
+        let (step, alpha, active) =
+            active_set_step(&p, &h, &sol, &[1.0; 2]).expect("the first broken row alone");
+        assert_eq!(active, vec![true, false, true]);
+        assert_eq!(alpha, 1.0);
+        for (x, want) in step.x.iter().zip([0.5, 0.5]) {
+            assert!((x - want).abs() < 1e-9, "{:?}", step.x);
+        }
     }
 }
