@@ -152,10 +152,11 @@ pub struct Settings {
     /// Whether a rejected Newton step on the active set is corrected to second order
     /// on its rows and tried again (see `eqp::correction`).
     pub newton_correction: bool,
-    /// The scaled violation a converged point is projected down to (see `restore`):
-    /// convergence asks `feasibility_tol` of the rows scaled by their units, which on
-    /// the walker allows 6e-5 N of friction (scale m g, 590 N), and converged `step`
-    /// left 5.4e-6 N; a plan is to hold its inequalities to 1e-6 in their own units.
+    /// The scaled violation the final point is projected down to (see `restore`;
+    /// not after a deadline): convergence asks `feasibility_tol` of the rows scaled by
+    /// their units, which on the walker allows 6e-5 N of friction (scale m g, 590 N),
+    /// and converged `step` left 5.4e-6 N; a plan is to hold its inequalities to 1e-6
+    /// in their own units.
     pub polish_tol: f64,
 }
 
@@ -543,22 +544,7 @@ pub fn solve<N: Nlp>(
             && complementarity <= st.complementarity_tol;
         if converged {
             status = Status::Converged;
-            // The projection's steps are of the order of the violation (1e-7 at most),
-            // so the multipliers and the cost stay what the tests above accepted.
-            if viol > st.polish_tol {
-                cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st.polish_tol);
-            }
-            let rec = record(
-                it,
-                &cur,
-                violation(nlp, &cur.gs),
-                0.0,
-                radius,
-                mu,
-                merit,
-                true,
-                start,
-            );
+            let rec = record(it, &cur, viol, 0.0, radius, mu, merit, true, start);
             progress(&rec);
             history.push(rec);
             break;
@@ -1042,11 +1028,14 @@ pub fn solve<N: Nlp>(
             }
         }
     }
-    if status != Status::Converged && violation(nlp, &cur.gs) > st.feasibility_tol && !timed_out {
-        // Stopped short of a KKT point with rows still violated (the filter lets
-        // iterates run slightly infeasible): project back onto the constraints, so the
-        // plan a user gets holds its rows whenever a nearby point does.
-        cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st.feasibility_tol);
+    if violation(nlp, &cur.gs) > st.polish_tol && !timed_out {
+        // Projected onto the constraints, so that the plan a user gets holds its rows
+        // whenever a nearby point does: stopped short of a KKT point, the filter lets
+        // iterates run slightly infeasible; converged, they hold to `feasibility_tol`
+        // scaled, which is not 1e-6 in every family's units. At a converged point the
+        // projection's steps are of the order of the violation, so the multipliers and
+        // the cost stay what the convergence test accepted.
+        cur = restore(nlp, cur, &at, &eq, &scale, &lo, &hi, st.polish_tol);
     }
     let mut result = finish(nlp, cur, status, iterations, start, history);
     result.timed_out = timed_out;
