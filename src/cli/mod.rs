@@ -41,7 +41,7 @@ pub enum Command {
     /// forces computed from the joints, continuous constraints over whole intervals),
     /// solves it by sequential convex programming on Clarabel, checks the result at
     /// 201 instants per interval and writes the plan (scenario texts, settings, P).
-    /// Flags override the scenario's [planner] fields. Exits 1 when the planner does not
+    /// Flags override the scenario's `[planner]` fields. Exits 1 when the planner does not
     /// converge (the plan is still written).
     Plan(PlanArgs),
     /// Replay a saved plan open-loop in Rapier 2D and measure drift, slip and margins.
