@@ -60,14 +60,25 @@ impl Nlp for Problem {
             .collect()
     }
     fn lagrangian_hessians(&self, x: &[f64], w: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let all: Vec<usize> = (0..self.curved_blocks().len()).collect();
+        self.lagrangian_hessians_of(x, w, &all)
+    }
+    fn lagrangian_hessians_of(
+        &self,
+        x: &[f64],
+        w: &[f64],
+        which: &[usize],
+    ) -> Option<Vec<Vec<f64>>> {
         // Each interval's cost residuals share the interval block's locals, so the cost's
         // curvature splits into the interval blocks' shares (whole, not Gauss-Newton's).
         if !self.cost_blocks_match_intervals() {
             return None;
         }
-        // The blocks of `blocks()`, in its order.
+        // `which` counts the blocks of `blocks()`, the curved ones.
+        let curved = self.curved_blocks();
+        let chosen: Vec<usize> = which.iter().map(|&k| curved[k]).collect();
         let cost_weight = 1.0 / self.cost_reference();
-        Some(self.weighted_row_hessians(x, w, &self.curved_blocks(), Some(cost_weight)))
+        Some(self.weighted_row_hessians(x, w, &chosen, Some(cost_weight)))
     }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()

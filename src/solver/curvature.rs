@@ -3,20 +3,27 @@
 
 use super::*;
 
-/// Where the blocks' computed curvature was evaluated: at `x`, with the row weights
-/// `w`. Late in a solve each evaluation cost ten QPs (1.0-1.3 s against 0.09 s on
-/// `step`) while the steps were 1e-4-1e-6, so a model is kept while the point and the
-/// weights have barely moved since.
+/// Where each block's computed curvature was evaluated: the values of its variables,
+/// its rows' weights and the iteration. Late in a solve each evaluation of every block
+/// cost ten QPs (1.0-1.3 s against 0.09 s on `step`) while the steps were 1e-4-1e-6,
+/// so a block's model is kept while its own variables and weights have barely moved
+/// since. A block's rows depend on its variables alone, so that test is per block:
+/// late on walk a step moves a few phases' durations, force weights and control
+/// points, and the other phases' blocks stand still.
 pub(super) struct CurvatureAt {
-    pub(super) x: Vec<f64>,
-    pub(super) w: Vec<f64>,
-    pub(super) iteration: usize,
+    blocks: Vec<Option<BlockAt>>,
+}
+
+struct BlockAt {
+    x: Vec<f64>,
+    w: Vec<f64>,
+    iteration: usize,
 }
 
 /// A kept curvature model is evaluated again after this many iterations at the latest.
 pub(super) const CURVATURE_KEPT_FOR: usize = 4;
 
-/// ... or once a variable has moved this far (in trust-region units) since,
+/// ... or once one of its variables has moved this far (in trust-region units) since,
 pub(super) const CURVATURE_MOVE: f64 = 1e-3;
 
 /// ... or a row's weight by more than this share of it (plus the same share of a
@@ -24,16 +31,65 @@ pub(super) const CURVATURE_MOVE: f64 = 1e-3;
 pub(super) const CURVATURE_WEIGHT_CHANGE: f64 = 0.1;
 
 impl CurvatureAt {
-    pub(super) fn still_holds<N: Nlp>(&self, nlp: &N, x: &[f64], w: &[f64], it: usize) -> bool {
-        let largest = self.w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        it - self.iteration <= CURVATURE_KEPT_FOR
-            && x.iter()
-                .zip(&self.x)
-                .enumerate()
-                .all(|(i, (a, b))| (a - b).abs() <= CURVATURE_MOVE * nlp.variable_scale(i))
-            && w.iter()
-                .zip(&self.w)
-                .all(|(a, b)| (a - b).abs() <= CURVATURE_WEIGHT_CHANGE * (b.abs() + 1e-3 * largest))
+    /// No block evaluated yet.
+    pub(super) fn new(blocks: usize) -> Self {
+        Self {
+            blocks: (0..blocks).map(|_| None).collect(),
+        }
+    }
+
+    /// The blocks (over `locals`, holding `rows`) whose curvature at `x` with the row
+    /// weights `w` must be evaluated again at iteration `it`.
+    pub(super) fn stale<N: Nlp>(
+        &self,
+        nlp: &N,
+        (locals, rows): (&[Vec<usize>], &[Range<usize>]),
+        x: &[f64],
+        w: &[f64],
+        it: usize,
+    ) -> Vec<usize> {
+        let largest = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let holds = |k: usize, at: &BlockAt| {
+            it - at.iteration <= CURVATURE_KEPT_FOR
+                && locals[k]
+                    .iter()
+                    .zip(&at.x)
+                    .all(|(&i, b)| (x[i] - b).abs() <= CURVATURE_MOVE * nlp.variable_scale(i))
+                && w[rows[k].clone()].iter().zip(&at.w).all(|(a, b)| {
+                    (a - b).abs() <= CURVATURE_WEIGHT_CHANGE * (b.abs() + 1e-3 * largest)
+                })
+        };
+        (0..self.blocks.len())
+            .filter(|&k| !self.blocks[k].as_ref().is_some_and(|at| holds(k, at)))
+            .collect()
+    }
+
+    /// Records that the blocks `which` were evaluated at `x` with the weights `w`.
+    pub(super) fn record(
+        &mut self,
+        which: &[usize],
+        (locals, rows): (&[Vec<usize>], &[Range<usize>]),
+        x: &[f64],
+        w: &[f64],
+        it: usize,
+    ) {
+        for &k in which {
+            self.blocks[k] = Some(BlockAt {
+                x: locals[k].iter().map(|&i| x[i]).collect(),
+                w: w[rows[k].clone()].to_vec(),
+                iteration: it,
+            });
+        }
+    }
+
+    /// The iteration of the oldest block model in use.
+    pub(super) fn oldest(&self) -> usize {
+        self.blocks
+            .iter()
+            .flatten()
+            .map(|b| b.iteration)
+            .min()
+            .unwrap_or(0)
     }
 }
 
@@ -52,15 +108,17 @@ pub const CURVATURE_WINDOW: usize = 20;
 
 pub(super) const CURVATURE_STALL: f64 = 1e-2;
 
-/// Sets each block from its computed curvature `hs` (over its `locals`), augmented
-/// along the `held` rows' normals when given.
+/// Sets the blocks `which` from their computed curvature `hs` (one per entry, over the
+/// block's `locals`), augmented along the `held` rows' normals when given.
 pub(super) fn set_computed(
     blocks: &mut [(BlockBfgs, Range<usize>)],
+    which: &[usize],
     hs: &[Vec<f64>],
     locals: &[Vec<usize>],
     held: Option<&Vec<Vec<(usize, f64)>>>,
 ) {
-    for (((bf, rows), h), loc) in blocks.iter_mut().zip(hs).zip(locals) {
+    for (&k, h) in which.iter().zip(hs) {
+        let ((bf, rows), loc) = (&mut blocks[k], &locals[k]);
         match held {
             Some(held) => {
                 let normals: Vec<(usize, Vec<(usize, f64)>)> = rows

@@ -91,6 +91,18 @@ pub trait Nlp {
     fn lagrangian_hessians(&self, _x: &[f64], _w: &[f64]) -> Option<Vec<Vec<f64>>> {
         None
     }
+    /// [`Nlp::lagrangian_hessians`] of the blocks `which` (indices into `blocks()`) only,
+    /// in that order: late in a solve most blocks' variables and weights stand still,
+    /// and an NLP that can evaluate a block alone saves the others' cost.
+    fn lagrangian_hessians_of(
+        &self,
+        x: &[f64],
+        w: &[f64],
+        which: &[usize],
+    ) -> Option<Vec<Vec<f64>>> {
+        let mut all = self.lagrangian_hessians(x, w)?;
+        Some(which.iter().map(|&k| std::mem::take(&mut all[k])).collect())
+    }
     /// A name for row `row`'s family, for reporting infeasibility.
     fn row_family(&self, _row: usize) -> String {
         "constraint".into()
@@ -333,9 +345,11 @@ pub fn solve<N: Nlp>(
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
     let mut computed_curvature = false;
-    // Where the computed curvature was last evaluated (see CurvatureAt);
-    // `MULTICONTACT_NO_CURVATURE_REUSE` evaluates it at every step, for comparing runs.
-    let mut curvature_at: Option<CurvatureAt> = None;
+    // Where each block's computed curvature was last evaluated (see CurvatureAt);
+    // `MULTICONTACT_NO_CURVATURE_REUSE` evaluates every block at every step, for
+    // comparing runs.
+    let block_rows: Vec<Range<usize>> = blocks.iter().map(|(_, r)| r.clone()).collect();
+    let mut curvature_at = CurvatureAt::new(blocks.len());
     let reuse_curvature = std::env::var_os("MULTICONTACT_NO_CURVATURE_REUSE").is_none();
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
@@ -347,9 +361,10 @@ pub fn solve<N: Nlp>(
         // cost's own curvature, since no multipliers are known yet. With the blocks'
         // initial 1e-3 × identity, the first step from a walk plan whose rows held to
         // 8e-6 broke them by 0.6.
-        if let Some(hs) = nlp.lagrangian_hessians(&cur.x, &vec![0.0; m]) {
+        let all: Vec<usize> = (0..blocks.len()).collect();
+        if let Some(hs) = nlp.lagrangian_hessians_of(&cur.x, &vec![0.0; m], &all) {
             let held = st.augment_curvature.then(|| held_rows(&cur, &eq, &scale));
-            set_computed(&mut blocks, &hs, &locals, held.as_ref());
+            set_computed(&mut blocks, &all, &hs, &locals, held.as_ref());
             cur.ev.hess.clear();
             computed_curvature = true;
         }
@@ -888,46 +903,41 @@ pub fn solve<N: Nlp>(
                 }
             }
             let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
-            let kept = computed_curvature
-                && reuse_curvature
-                && curvature_at
-                    .as_ref()
-                    .is_some_and(|c| c.still_holds(nlp, &next.x, &w, it));
-            let exact = if !computed_curvature || kept {
-                None
-            } else {
-                nlp.lagrangian_hessians(&next.x, &w)
-            };
-            if trace() && exact.is_some() {
-                eprintln!(
-                    "  curvature: computed blocks in {:.0} ms",
-                    t_curv.elapsed().as_secs_f64() * 1e3
-                );
-            }
-            match exact {
-                Some(hs) => {
-                    let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
-                    set_computed(&mut blocks, &hs, &locals, held.as_ref());
-                    // The blocks carry the cost's model now: clipping each block's sum,
-                    // not the constraints' part alone, keeps the cost's curvature
-                    // where it offsets the constraints' negative curvature.
-                    next.ev.hess.clear();
-                    curvature_at = Some(CurvatureAt {
-                        x: next.x.clone(),
-                        w,
-                        iteration: it,
-                    });
-                }
-                None if kept => {
-                    if trace() {
-                        eprintln!(
-                            "  curvature: kept from iteration {}",
-                            curvature_at.as_ref().map_or(0, |c| c.iteration)
+            if computed_curvature {
+                let stale = if reuse_curvature {
+                    curvature_at.stale(nlp, (&locals, &block_rows), &next.x, &w, it)
+                } else {
+                    (0..blocks.len()).collect()
+                };
+                let hs = if stale.is_empty() {
+                    Some(Vec::new())
+                } else {
+                    nlp.lagrangian_hessians_of(&next.x, &w, &stale)
+                };
+                match hs {
+                    Some(hs) => {
+                        if trace() {
+                            eprintln!(
+                            "  curvature: computed {} of {} blocks in {:.0} ms (the oldest kept from iteration {})",
+                            stale.len(),
+                            blocks.len(),
+                            t_curv.elapsed().as_secs_f64() * 1e3,
+                            curvature_at.oldest()
                         );
+                        }
+                        let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
+                        set_computed(&mut blocks, &stale, &hs, &locals, held.as_ref());
+                        curvature_at.record(&stale, (&locals, &block_rows), &next.x, &w, it);
+                        // The blocks carry the cost's model now: clipping each block's sum,
+                        // not the constraints' part alone, keeps the cost's curvature where
+                        // it offsets the constraints' negative curvature.
+                        next.ev.hess.clear();
                     }
-                    next.ev.hess.clear();
+                    // An NLP that cannot compute its curvature keeps learning it.
+                    None => update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost),
                 }
-                None => update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost),
+            } else {
+                update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost);
             }
             if rho > 0.5 && step > 0.5 * radius {
                 radius = (2.0 * radius).min(st.max_radius);

@@ -1133,36 +1133,49 @@ fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
 }
 
 #[test]
-fn a_computed_curvature_is_kept_only_while_point_and_weights_barely_move() {
+fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_barely_move() {
     let nlp = Hs71::standard();
-    let at = CurvatureAt {
-        x: vec![1.0, 4.7, 3.8, 1.4],
-        w: vec![0.5, 0.0],
-        iteration: 10,
-    };
-    let x = at.x.clone();
-    let w = at.w.clone();
-    assert!(at.still_holds(&nlp, &x, &w, 11));
-    assert!(at.still_holds(&nlp, &x, &w, 10 + CURVATURE_KEPT_FOR));
-    assert!(
-        !at.still_holds(&nlp, &x, &w, 11 + CURVATURE_KEPT_FOR),
+    // Two blocks: variables 0-1 with row 0, variables 2-3 with row 1.
+    let locals = vec![vec![0, 1], vec![2, 3]];
+    let rows = vec![0..1, 1..2];
+    let parts = (&locals[..], &rows[..]);
+    let x = vec![1.0, 4.7, 3.8, 1.4];
+    let w = vec![0.5, 0.0];
+    let mut at = CurvatureAt::new(2);
+    assert_eq!(at.stale(&nlp, parts, &x, &w, 10), [0, 1], "never evaluated");
+    at.record(&[0, 1], parts, &x, &w, 10);
+    assert!(at.stale(&nlp, parts, &x, &w, 11).is_empty());
+    assert!(at.stale(&nlp, parts, &x, &w, 10 + CURVATURE_KEPT_FOR).is_empty());
+    assert_eq!(
+        at.stale(&nlp, parts, &x, &w, 11 + CURVATURE_KEPT_FOR),
+        [0, 1],
         "too old"
     );
     let mut moved = x.clone();
     moved[2] += 2.0 * CURVATURE_MOVE;
-    assert!(!at.still_holds(&nlp, &moved, &w, 11), "moved");
+    assert_eq!(
+        at.stale(&nlp, parts, &moved, &w, 11),
+        [1],
+        "only the block whose variable moved"
+    );
     moved[2] = x[2] + 0.5 * CURVATURE_MOVE;
-    assert!(at.still_holds(&nlp, &moved, &w, 11));
+    assert!(at.stale(&nlp, parts, &moved, &w, 11).is_empty());
     // A weight's change is judged against itself (and a little of the largest).
-    assert!(at.still_holds(&nlp, &x, &[0.54, 1e-5], 11));
-    assert!(
-        !at.still_holds(&nlp, &x, &[0.6, 0.0], 11),
+    assert!(at.stale(&nlp, parts, &x, &[0.54, 1e-5], 11).is_empty());
+    assert_eq!(
+        at.stale(&nlp, parts, &x, &[0.6, 0.0], 11),
+        [0],
         "a weight changed by a fifth"
     );
-    assert!(
-        !at.still_holds(&nlp, &x, &[0.5, 1e-3], 11),
+    assert_eq!(
+        at.stale(&nlp, parts, &x, &[0.5, 1e-3], 11),
+        [1],
         "a row took a weight"
     );
+    // Evaluated again, a block is judged from its new point.
+    at.record(&[1], parts, &moved, &w, 12);
+    assert_eq!(at.oldest(), 10);
+    assert_eq!(at.stale(&nlp, parts, &moved, &w, 11 + CURVATURE_KEPT_FOR), [0]);
 }
 
 /// HS71 with computed curvature, counting the evaluations of the curvature.
