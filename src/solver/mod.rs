@@ -173,8 +173,10 @@ pub struct Settings {
     /// the step QP's active set with the unclipped curvature (see `eqp`;
     /// `MULTICONTACT_NEWTON=0` or `=1` overrides it). On by default since session 19:
     /// with its second-order correction, cold `step` converges in 184 iterations
-    /// against 297 (223 s against 341 s); on walk it is refused at almost every
-    /// iteration, for about 0.5 s each (README, session 19).
+    /// against 297 (223 s against 341 s). On walk it was refused at almost every
+    /// iteration until session 20 made its repair consistent (dependent remainder
+    /// rows); a cold walk then converged in 226 iterations with 35 Newton steps
+    /// accepted, 50 rejected and none refused (README, sessions 19-21).
     pub active_set_newton: bool,
     /// Whether a rejected Newton step on the active set is corrected to second order
     /// on its rows and tried again (see `eqp::correction`).

@@ -13,15 +13,10 @@ use super::*;
 /// every step stayed on the region's boundary. When the linearisation offers no
 /// decrease at all, the penalty goes up too, so that infeasibility can be declared.
 pub(super) fn steer_up(theta: f64, slack: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) -> bool {
-    let (qp, map) = feasibility();
-    let sol = qp.solve();
-    if !matches!(
-        sol.status,
-        clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
-    ) {
+    let Some(best) = least_violation(feasibility) else {
         return true;
-    }
-    let best = map.slack_sum(&sol.x).min(slack);
+    };
+    let best = best.min(slack);
     let reachable = theta - best;
     if trace() {
         eprintln!("  steer: step leaves {slack:.3e} of {theta:.3e}, feasibility QP {best:.3e}");
@@ -34,20 +29,26 @@ pub(super) fn steer_up(theta: f64, slack: f64, feasibility: impl FnOnce() -> (Qp
 /// [`INFEASIBLE_REDUCTION`] of their violation `theta`: at a stationary point of the
 /// violation the linearisation offers no decrease in any region.
 pub(super) fn linearly_infeasible(theta: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) -> bool {
-    let (qp, map) = feasibility();
-    let sol = qp.solve();
-    if !matches!(
-        sol.status,
-        clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
-    ) {
+    let Some(best) = least_violation(feasibility) else {
         // No certificate either way.
         return false;
-    }
-    let best = map.slack_sum(&sol.x);
+    };
     if trace() {
         eprintln!("  infeasibility check: violation {theta:.3e}, linearised best {best:.3e}");
     }
     theta - best < INFEASIBLE_REDUCTION * theta
+}
+
+/// The linearised violation (the sum of the elastic slacks) left by the QP that
+/// `feasibility` builds, or nothing when Clarabel did not solve it.
+fn least_violation(feasibility: impl FnOnce() -> (Qp, RowMap)) -> Option<f64> {
+    let (qp, map) = feasibility();
+    let sol = qp.solve();
+    matches!(
+        sol.status,
+        clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+    )
+    .then(|| map.slack_sum(&sol.x))
 }
 
 /// See [`linearly_infeasible`].

@@ -1145,7 +1145,9 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
     assert_eq!(at.stale(&nlp, parts, &x, &w, 10), [0, 1], "never evaluated");
     at.record(&[0, 1], parts, &x, &w, 10);
     assert!(at.stale(&nlp, parts, &x, &w, 11).is_empty());
-    assert!(at.stale(&nlp, parts, &x, &w, 10 + CURVATURE_KEPT_FOR).is_empty());
+    assert!(at
+        .stale(&nlp, parts, &x, &w, 10 + CURVATURE_KEPT_FOR)
+        .is_empty());
     assert_eq!(
         at.stale(&nlp, parts, &x, &w, 11 + CURVATURE_KEPT_FOR),
         [0, 1],
@@ -1175,7 +1177,10 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
     // Evaluated again, a block is judged from its new point.
     at.record(&[1], parts, &moved, &w, 12);
     assert_eq!(at.oldest(), 10);
-    assert_eq!(at.stale(&nlp, parts, &moved, &w, 11 + CURVATURE_KEPT_FOR), [0]);
+    assert_eq!(
+        at.stale(&nlp, parts, &moved, &w, 11 + CURVATURE_KEPT_FOR),
+        [0]
+    );
 }
 
 /// HS71 with computed curvature, counting the evaluations of the curvature.
