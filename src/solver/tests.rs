@@ -1136,8 +1136,8 @@ fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
 fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_barely_move() {
     let nlp = Hs71::standard();
     // Two blocks: variables 0-1 with row 0, variables 2-3 with row 1.
-    let locals = vec![vec![0, 1], vec![2, 3]];
-    let rows = vec![0..1, 1..2];
+    let locals = [vec![0, 1], vec![2, 3]];
+    let rows = [0..1, 1..2];
     let parts = (&locals[..], &rows[..]);
     let x = vec![1.0, 4.7, 3.8, 1.4];
     let w = vec![0.5, 0.0];
