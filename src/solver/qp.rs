@@ -46,6 +46,9 @@ pub struct QpSolution {
     pub iterations: u32,
     /// The tight solve's status when the robust retry was needed.
     pub first_status: Option<SolverStatus>,
+    /// Whether the solution is the robust settings' (the retry's, or a solve that
+    /// started with them: see [`Qp::solve_robust_by`]).
+    pub robust: bool,
 }
 
 /// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
@@ -111,7 +114,53 @@ impl Qp {
         );
         second.first_status = Some(first.status);
         second.iterations += first.iterations;
+        second.robust = true;
         second
+    }
+
+    /// Solved with [`robust_settings`] first, and at the tight `tol` when that fails:
+    /// for a run of QPs whose tight solves all fail. Once the computed curvature is on,
+    /// every step QP of walk and `step` failed at the tight tolerance (90 of walk's 218,
+    /// 140 of step's 208) and was solved again, so the first solve was pure loss.
+    pub fn solve_robust_by(&self, tol: f64, deadline: Option<Instant>) -> QpSolution {
+        let n = self.n;
+        let m_eq = self.b_eq.len();
+        let (p, a, b, cones) = self.clarabel_data();
+        let within = |mut s: DefaultSettings<f64>| {
+            if let Some(d) = deadline {
+                s.time_limit = d.saturating_duration_since(Instant::now()).as_secs_f64();
+            }
+            s
+        };
+        let first = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(robust_settings()),
+            m_eq,
+            n,
+        );
+        if ok(first.status) || first.status == SolverStatus::MaxTime {
+            return QpSolution {
+                robust: true,
+                ..first
+            };
+        }
+        let mut tight = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(settings_at(tol)),
+            m_eq,
+            n,
+        );
+        tight.first_status = Some(first.status);
+        tight.iterations += first.iterations;
+        tight
     }
 }
 
@@ -250,6 +299,7 @@ fn solve_with(
                 status: SolverStatus::NumericalError,
                 iterations: 0,
                 first_status: None,
+                robust: false,
             };
         }
     };
@@ -262,5 +312,6 @@ fn solve_with(
         status: sol.status,
         iterations: sol.iterations,
         first_status: None,
+        robust: false,
     }
 }
