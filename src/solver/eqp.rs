@@ -585,7 +585,6 @@ pub fn correction(
         status: clarabel::solver::SolverStatus::Solved,
         iterations: 0,
         first_status: None,
-        robust: false,
     };
     newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
@@ -674,7 +673,6 @@ mod tests {
             status: SolverStatus::Solved,
             iterations: 0,
             first_status: None,
-            robust: false,
         }
     }
 
@@ -822,7 +820,6 @@ mod tests {
             status: SolverStatus::Solved,
             iterations: 0,
             first_status: None,
-            robust: false,
         };
         let mut all = active_rows(&p, &sol);
         assert_eq!(all, vec![true, false, false]);

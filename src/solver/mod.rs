@@ -344,8 +344,6 @@ pub fn solve<N: Nlp>(
             .collect()
     };
     let mut qp_tol = LOOSE_QP_TOL;
-    // Step QPs start with the robust settings before this iteration (see ROBUST_RUN).
-    let mut robust_until = 0;
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
     let mut computed_curvature = false;
@@ -421,15 +419,7 @@ pub fn solve<N: Nlp>(
         };
         let (mut qp, mut map) = step_qp(&forced, screened.then_some(&screen));
         let t_solve = Instant::now();
-        let robust_first = it < robust_until;
-        let solve_qp = |qp: &Qp, tol: f64| {
-            if robust_first {
-                qp.solve_robust_by(tol, st.deadline)
-            } else {
-                qp.solve_by(tol, st.deadline)
-            }
-        };
-        let mut sol = solve_qp(&qp, qp_tol);
+        let mut sol = qp.solve_by(qp_tol, st.deadline);
         let mut solves = 1;
         while solves < 4 && matches!(sol.status, S::Solved | S::AlmostSolved) && !late() {
             let d = &sol.x[..n];
@@ -465,15 +455,8 @@ pub fn solve<N: Nlp>(
                 );
             }
             (qp, map) = step_qp(&forced, screened.then_some(&screen));
-            sol = solve_qp(&qp, qp_tol);
+            sol = qp.solve_by(qp_tol, st.deadline);
             solves += 1;
-        }
-        match (robust_first, sol.robust, sol.first_status.is_some()) {
-            // The tight solve failed and the retry solved it: so will the next ones'.
-            (false, true, true) => robust_until = it + 1 + ROBUST_RUN,
-            // The robust solve failed where the tight one did not.
-            (true, false, true) => robust_until = it + 1,
-            _ => {}
         }
         let qp_rows = qp.b_in.len();
         for (r, at) in missed_at.iter_mut().enumerate() {
@@ -496,11 +479,9 @@ pub fn solve<N: Nlp>(
                 (t_solve - t_build).as_secs_f64() * 1e3,
                 t_solve.elapsed().as_secs_f64() * 1e3,
                 sol.iterations,
-                match (sol.first_status, robust_first) {
-                    (Some(s), false) => format!(" (retried after {s:?})"),
-                    (Some(s), true) => format!(" (robust first, then tight after {s:?})"),
-                    (None, true) => " (robust first)".to_string(),
-                    (None, false) => String::new(),
+                match sol.first_status {
+                    Some(s) => format!(" (retried after {s:?})"),
+                    None => String::new(),
                 }
             );
         }
@@ -827,7 +808,7 @@ pub fn solve<N: Nlp>(
                         None,
                         tolerated,
                     );
-                    (solve_qp(&qp2, qp_tol), map2)
+                    (qp2.solve_by(qp_tol, st.deadline), map2)
                 };
                 let (mut sol2, mut map2) = solve_soc(&soc_forced);
                 for _ in 0..3 {

@@ -46,9 +46,6 @@ pub struct QpSolution {
     pub iterations: u32,
     /// The tight solve's status when the robust retry was needed.
     pub first_status: Option<SolverStatus>,
-    /// Whether the solution is the robust settings' (the retry's, or a solve that
-    /// started with them: see [`Qp::solve_robust_by`]).
-    pub robust: bool,
 }
 
 /// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
@@ -70,57 +67,50 @@ impl Qp {
     /// of cartwheel's first QPs takes 3-11 s, so a budget checked only between QPs was
     /// overrun severalfold.
     pub fn solve_by(&self, tol: f64, deadline: Option<Instant>) -> QpSolution {
-        let sol = self.solve_in_turn([settings_at(tol), robust_settings()], deadline);
-        match sol.first_status {
-            None if ok(sol.status) => self.dump("MULTICONTACT_QP_DUMP_ALL", "solved"),
-            // For studying the failures offline (`examples/qp_settings.rs`); `_both` when
-            // the retry failed too.
-            Some(_) => self.dump(
-                "MULTICONTACT_QP_DUMP",
-                if ok(sol.status) { "retried" } else { "both" },
-            ),
-            None => {}
-        }
-        QpSolution {
-            robust: sol.first_status.is_some(),
-            ..sol
-        }
-    }
-
-    /// Solved with [`robust_settings`] first, and at the tight `tol` when that fails:
-    /// for a run of QPs whose tight solves all fail. Once the computed curvature is on,
-    /// every step QP of walk and `step` failed at the tight tolerance (90 of walk's 218,
-    /// 140 of step's 208) and was solved again, so the first solve was pure loss.
-    pub fn solve_robust_by(&self, tol: f64, deadline: Option<Instant>) -> QpSolution {
-        let sol = self.solve_in_turn([robust_settings(), settings_at(tol)], deadline);
-        QpSolution {
-            robust: sol.first_status.is_none(),
-            ..sol
-        }
-    }
-
-    /// Solved with the first settings, and with the second when that fails (but not
-    /// past `deadline`, status `MaxTime`); `first_status` says when the second ran.
-    fn solve_in_turn(
-        &self,
-        [first, then]: [DefaultSettings<f64>; 2],
-        deadline: Option<Instant>,
-    ) -> QpSolution {
-        let (n, m_eq) = (self.n, self.b_eq.len());
+        let n = self.n;
+        let m_eq = self.b_eq.len();
         let (p, a, b, cones) = self.clarabel_data();
-        let solve = |mut s: DefaultSettings<f64>| {
+        let within = |mut s: DefaultSettings<f64>| {
             if let Some(d) = deadline {
                 s.time_limit = d.saturating_duration_since(Instant::now()).as_secs_f64();
             }
-            solve_with(&p, &self.q, &a, &b, &cones, s, m_eq, n)
+            s
         };
-        let sol = solve(first);
-        if ok(sol.status) || sol.status == SolverStatus::MaxTime {
-            return sol;
+        let first = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(settings_at(tol)),
+            m_eq,
+            n,
+        );
+        if ok(first.status) {
+            self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
+            return first;
         }
-        let mut second = solve(then);
-        second.first_status = Some(sol.status);
-        second.iterations += sol.iterations;
+        if first.status == SolverStatus::MaxTime {
+            return first;
+        }
+        let mut second = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(robust_settings()),
+            m_eq,
+            n,
+        );
+        // For studying the failures offline (`examples/qp_settings.rs`); `_both` when the
+        // retry failed too.
+        self.dump(
+            "MULTICONTACT_QP_DUMP",
+            if ok(second.status) { "retried" } else { "both" },
+        );
+        second.first_status = Some(first.status);
+        second.iterations += first.iterations;
         second
     }
 }
@@ -260,7 +250,6 @@ fn solve_with(
                 status: SolverStatus::NumericalError,
                 iterations: 0,
                 first_status: None,
-                robust: false,
             };
         }
     };
@@ -273,6 +262,5 @@ fn solve_with(
         status: sol.status,
         iterations: sol.iterations,
         first_status: None,
-        robust: false,
     }
 }

@@ -3,12 +3,6 @@
 
 use super::*;
 
-/// Iterations for which the step QPs start with Clarabel's robust settings after a
-/// tight solve failed and the robust retry solved it (then a tight solve is tried
-/// again). From the computed curvature's switch on, every tight step QP of walk and
-/// `step` failed (`NumericalError`) and was solved by the retry.
-pub(super) const ROBUST_RUN: usize = 5;
-
 /// The step QPs' tolerance far from a solution (see [`qp_tolerance`]).
 pub(super) const LOOSE_QP_TOL: f64 = 1e-6;
 

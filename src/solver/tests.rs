@@ -1089,22 +1089,6 @@ fn a_qp_past_its_deadline_stops_without_a_retry() {
 }
 
 #[test]
-fn a_qp_solved_robust_first_says_so_and_stops_at_its_deadline() {
-    let qp = small_qp();
-    let at_optimum = |x: &[f64]| (x[0] - 0.75).abs() < 1e-6 && (x[1] + 0.25).abs() < 1e-6;
-    let sol = qp.solve_robust_by(1e-9, None);
-    assert_eq!(sol.status, clarabel::solver::SolverStatus::Solved);
-    assert!(sol.robust && sol.first_status.is_none());
-    assert!(at_optimum(&sol.x), "{:?}", sol.x);
-    let tight = qp.solve_by(1e-9, None);
-    assert!(!tight.robust && tight.first_status.is_none());
-    // A robust solve stopped by its deadline is not followed by a tight one.
-    let late = qp.solve_robust_by(1e-9, Some(Instant::now()));
-    assert_eq!(late.status, clarabel::solver::SolverStatus::MaxTime);
-    assert_eq!(late.first_status, None);
-}
-
-#[test]
 fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
     let nlp = Hs71::standard();
     let x = [1.0, 4.7, 3.8, 1.4];
