@@ -927,9 +927,11 @@ pub fn solve<N: Nlp>(
                             curvature_at.oldest()
                         );
                         }
-                        let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
-                        set_computed(&mut blocks, &stale, &hs, &locals, held.as_ref());
-                        curvature_at.record(&stale, (&locals, &block_rows), &next.x, &w, it);
+                        if !stale.is_empty() {
+                            let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
+                            set_computed(&mut blocks, &stale, &hs, &locals, held.as_ref());
+                            curvature_at.record(&stale, (&locals, &block_rows), &next.x, &w, it);
+                        }
                         // The blocks carry the cost's model now: clipping each block's sum,
                         // not the constraints' part alone, keeps the cost's curvature where
                         // it offsets the constraints' negative curvature.
