@@ -4,6 +4,7 @@ use super::output::write_json;
 use super::CheckArgs;
 use crate::error::Error;
 use crate::model::posture::{solve_posture, Posture};
+use crate::model::reach::{barred_message, barred_swings, BarredWay};
 use crate::model::Scenario;
 use serde_json::json;
 
@@ -13,6 +14,8 @@ pub const POSTURE_ACCEPT: f64 = 1e-6;
 struct Report {
     scenario: Scenario,
     postures: Vec<Posture>,
+    /// Per phase: the swing's barred base angles, both ways round, if it has them.
+    barred: Vec<Option<[BarredWay; 2]>>,
 }
 
 pub fn run(args: &CheckArgs) -> Result<i32, Error> {
@@ -45,10 +48,20 @@ pub fn run(args: &CheckArgs) -> Result<i32, Error> {
             }
             postures.push(p);
         }
+        let barred = barred_swings(&scenario, &postures);
+        for (k, b) in barred.iter().enumerate() {
+            if let Some(ways) = b {
+                eprintln!("warning: {}", barred_message(&scenario, k, ways));
+            }
+        }
         if !args.out.quiet {
             print_report(&scenario, &postures);
         }
-        reports.push(Report { scenario, postures });
+        reports.push(Report {
+            scenario,
+            postures,
+            barred,
+        });
     }
     if let Some(json_path) = &args.out.json {
         write_json(json_path, &summary(&reports))?;
@@ -76,7 +89,12 @@ fn summary(reports: &[Report]) -> serde_json::Value {
                 .phases
                 .iter()
                 .zip(&r.postures)
-                .map(|(ph, p)| {
+                .zip(&r.barred)
+                .map(|((ph, p), b)| {
+                    let barred = b.as_ref().map(|[direct, other]| {
+                        json!({"from": direct.from, "to": direct.to, "band": [direct.band.0, direct.band.1],
+                               "other_way": {"to": other.to, "band": [other.band.0, other.band.1]}})
+                    });
                     json!({
                         "bodies": ph.stances.iter().map(|st| m.contacts[st.body].name.clone()).collect::<Vec<_>>(),
                         "intervals": ph.intervals,
@@ -84,6 +102,7 @@ fn summary(reports: &[Report]) -> serde_json::Value {
                         "posture_residual": p.residual,
                         "clearance_violation": p.clearance_violation,
                         "posture": p.q,
+                        "barred_swing": barred,
                     })
                 })
                 .collect();

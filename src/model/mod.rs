@@ -4,6 +4,7 @@
 pub mod dynamics;
 pub mod kinematics;
 pub mod posture;
+pub mod reach;
 pub mod robot;
 pub mod scenario;
 pub mod stance_base;

@@ -76,6 +76,8 @@ pub struct Goals {
     pub bodies: Vec<(usize, [f64; 3])>,
     /// World x of the centre of mass.
     pub com_x: Option<f64>,
+    /// Base angle (rad, unwrapped as the computed base gives it).
+    pub base_angle: Option<f64>,
 }
 
 struct Residuals<'a> {
@@ -94,7 +96,11 @@ impl Residuals<'_> {
     /// Hard rows, then the soft rows: goals, and last the base angle (a posture
     /// preference, weighted only while pulling toward a natural posture).
     fn len(&self) -> usize {
-        self.n_hard() + 3 * self.goals.bodies.len() + usize::from(self.goals.com_x.is_some()) + 1
+        self.n_hard()
+            + 3 * self.goals.bodies.len()
+            + usize::from(self.goals.com_x.is_some())
+            + usize::from(self.goals.base_angle.is_some())
+            + 1
     }
 
     /// Closure residuals, then one clearance row per (point, surface): the depth below
@@ -129,6 +135,10 @@ impl Residuals<'_> {
         }
         if let Some(x) = self.goals.com_x {
             out[k] = center_of_mass(m, ws)[0] - x;
+            k += 1;
+        }
+        if let Some(a) = self.goals.base_angle {
+            out[k] = q[2] - S::cst(a);
             k += 1;
         }
         out[k] = q[2];

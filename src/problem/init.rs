@@ -83,6 +83,7 @@ impl Problem {
                     let mut goals = Goals {
                         bodies: Vec::new(),
                         com_x: Some(ca + w * (cb - ca)),
+                        base_angle: None,
                     };
                     for b in 0..sc.model.contacts.len() {
                         if ph.stance_of(b).is_some() {
@@ -179,6 +180,7 @@ impl Problem {
                     Goals {
                         bodies: Vec::new(),
                         com_x: com,
+                        base_angle: None,
                     },
                 );
                 if post.ok() {

@@ -52,6 +52,30 @@ fn benchmark_scenarios_are_reachable() {
     }
     let mass = s[2]["mass"].as_f64().unwrap();
     assert!((45.0..=60.0).contains(&mass), "walker mass {mass}");
+    // Every phase of every scenario is reachable, but cartwheel's swing cannot join its
+    // neighbours' postures (README, "The cartwheel"); walk's and climb's can.
+    for (i, got) in s.iter().enumerate() {
+        for (k, p) in got["phase_details"].as_array().unwrap().iter().enumerate() {
+            let barred = &p["barred_swing"];
+            if i == 0 && k == 1 {
+                let band = barred["band"].as_array().expect("cartwheel's swing barred");
+                let (a, b) = (band[0].as_f64().unwrap(), band[1].as_f64().unwrap());
+                assert!(-0.8 < a && a <= b && b < -0.4, "barred band {a} to {b}");
+                let other = barred["other_way"]["band"].as_array().unwrap();
+                assert!(
+                    other[0].as_f64().unwrap() < -4.0,
+                    "the other way round: {other:?}"
+                );
+            } else {
+                assert!(barred.is_null(), "{}: phase {k}: {barred}", got["scenario"]);
+            }
+        }
+    }
+    assert_eq!(err.matches("warning:").count(), 1, "stderr: {err}");
+    assert!(
+        err.contains("scenarios/cartwheel.toml: phases[1].stances: on right_hand alone"),
+        "{err}"
+    );
 }
 
 #[test]

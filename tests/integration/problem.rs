@@ -1211,3 +1211,32 @@ fn friction_margin_narrows_the_planned_cone() {
     }
     assert!(pairs > 100, "only {pairs} friction pairs checked");
 }
+
+/// Why `cartwheel` has no solution with the climber as modelled (README, "The
+/// cartwheel"). Near a base angle of −0.6 on the right hand alone the shoulder is at most
+/// an arm's length (0.59 m) above the hand and the pelvis 0.2 m above the ground, and
+/// legs that flex at most 1.9 rad at the hip or extend 0.5 rad point at least 0.27 rad
+/// below the horizontal: the feet are in the ground whatever the other joints do. No
+/// start of 300 finds a posture there, even with every link allowed the clearance onto
+/// the ground, while postures on either side of that band are found.
+#[test]
+fn cartwheels_swing_passes_a_base_angle_where_no_posture_clears_the_ground() {
+    use multicontact::model::reach::{posture_at_angle, Starts};
+    let sc = Scenario::load(&repo().join("scenarios/cartwheel.toml")).unwrap();
+    let swing = &sc.phases[1];
+    assert_eq!(
+        swing.stances.len(),
+        1,
+        "the swing is on the right hand alone"
+    );
+    let slack = sc.planner.clearance;
+    let mut rng = Starts::new(7);
+    let mut at = |angle: f64| posture_at_angle(&sc, swing, angle, slack, &[], 300, &mut rng);
+    for angle in [-1.5, -0.9, -0.3, 0.5] {
+        let q = at(angle).unwrap_or_else(|| panic!("a posture at {angle} rad"));
+        assert!((q[2] - angle).abs() < 1e-3);
+    }
+    for angle in [-0.62, -0.57] {
+        assert!(at(angle).is_none(), "no posture at {angle} rad");
+    }
+}
