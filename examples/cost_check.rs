@@ -1,6 +1,6 @@
 //! `cargo run --release --example cost_check -- PLAN.json`: the plan's cost ∫Στ² dt per
-//! interval by the planner's 6-point Gauss-Legendre rule against Simpson's rule on 2 000
-//! panels (the integrand sampled from the plan itself); prints the intervals where the
+//! interval by the planner's Gauss-Legendre rule (`GAUSS_LEGENDRE`) against Simpson's
+//! rule on 2 000 panels (the integrand sampled from the plan itself); prints the intervals where the
 //! two differ by more than 0.1 % and the totals. Shows how far the solver's quadrature
 //! is from the integral it stands for (README, "The planner today", session 22).
 use multicontact::planner::PlanFile;
@@ -40,14 +40,14 @@ fn main() {
             ts += simp;
             if (g - simp).abs() > 1e-3 * simp.abs().max(1.0) {
                 println!(
-                    "phase {k} interval {i} [{a:.3},{b:.3}] GL6 {g:.4} Simpson {simp:.4} ({:+.2e})",
+                    "phase {k} interval {i} [{a:.3},{b:.3}] Gauss-Legendre {g:.4} ({:+.2e}) Simpson {simp:.4}",
                     (g - simp) / simp
                 );
             }
         }
     }
     println!(
-        "total GL6 {tg:.4} Simpson {ts:.4} ({:+.3e})",
+        "total: Gauss-Legendre {tg:.4} ({:+.3e}) Simpson {ts:.4}",
         (tg - ts) / ts
     );
 }
