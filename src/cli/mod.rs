@@ -33,7 +33,10 @@ pub enum Command {
     /// Loads each scenario and its robot, checks everything a file can get wrong, and
     /// for each phase solves a posture (base computed from the stances) that meets all
     /// of its stances within the joint bounds with the other bodies above the surfaces.
-    /// Exits 2 when a file is invalid or a phase has no such posture.
+    /// Exits 2 when a file is invalid or a phase has no such posture. Warns when a phase
+    /// on a single stance body would have to turn the base through an angle at which no
+    /// posture clears the surfaces, both ways round, to join its neighbours' postures: no
+    /// plan can then exist (README, "The cartwheel").
     Check(CheckArgs),
     /// Plan a scenario's motion and verify it densely.
     ///

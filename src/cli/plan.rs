@@ -5,8 +5,7 @@ use super::PlanArgs;
 use crate::error::Error;
 use crate::log::record::{write_iteration, write_plan, write_setup, write_summary};
 use crate::log::writer::Log;
-use crate::model::posture::{solve_posture, Posture};
-use crate::model::reach::{barred_message, barred_swings};
+use crate::model::reach::warn_of_barred_swings;
 use crate::model::Scenario;
 use crate::planner::{plan, PlanFile, PlanResult, PLAN_FORMAT};
 use crate::sim::reference::Reference;
@@ -14,21 +13,6 @@ use crate::solver::{Iteration, Status};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::Path;
-
-/// A swing that no motion can make (`check`'s warning) dooms a cold solve to hours of
-/// iterations: say so before they start.
-fn warn_of_barred_swings(sc: &Scenario) {
-    let mut postures: Vec<Posture> = Vec::new();
-    for phase in &sc.phases {
-        let seed = postures.last().map(|p| p.q[3..].to_vec());
-        postures.push(solve_posture(sc, phase, seed.as_deref()));
-    }
-    for (k, b) in barred_swings(sc, &postures).iter().enumerate() {
-        if let Some(ways) = b {
-            eprintln!("warning: {}", barred_message(sc, k, ways));
-        }
-    }
-}
 
 pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     args.log.check()?;

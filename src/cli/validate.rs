@@ -84,6 +84,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             }
             !super::interrupted()
         };
+        crate::model::reach::warn_of_barred_swings(&sc);
         let result = plan(sc, args.init, None, None, show)?;
         if tty {
             eprintln!();

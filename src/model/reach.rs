@@ -185,3 +185,19 @@ pub fn barred_message(sc: &Scenario, k: usize, [direct, other]: &[BarredWay; 2])
         span(other.band),
     )
 }
+
+/// Prints `check`'s warning for every barred swing of `sc` on stderr, with the postures
+/// `check` solves. A cold solve of such a scenario would run for hours to no plan, so
+/// `plan` and `validate` say so before they start.
+pub fn warn_of_barred_swings(sc: &Scenario) {
+    let mut postures: Vec<super::posture::Posture> = Vec::new();
+    for phase in &sc.phases {
+        let seed = postures.last().map(|p| p.q[3..].to_vec());
+        postures.push(super::posture::solve_posture(sc, phase, seed.as_deref()));
+    }
+    for (k, b) in barred_swings(sc, &postures).iter().enumerate() {
+        if let Some(ways) = b {
+            eprintln!("warning: {}", barred_message(sc, k, ways));
+        }
+    }
+}
