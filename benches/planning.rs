@@ -9,6 +9,8 @@
 //! restricts the motions. Targets on the 2-core machine: each motion under 10 s, all
 //! nine runs under 60 s.
 
+use multicontact::model::reach::warn_of_barred_swings;
+use multicontact::model::Scenario;
 use multicontact::reproduce::{run_one, runs, Outcome, Table, MOTIONS};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -25,6 +27,11 @@ fn main() {
     let motions: Vec<String> = std::env::var("PLAN_MOTIONS")
         .map(|v| v.split(',').map(str::to_string).collect())
         .unwrap_or_else(|_| MOTIONS.iter().map(|s| s.to_string()).collect());
+    for m in &motions {
+        if let Ok(sc) = Scenario::load(&root.join("scenarios").join(format!("{m}.toml"))) {
+            warn_of_barred_swings(&sc);
+        }
+    }
     let mut outcomes = Vec::new();
     for run in runs(Table::IV, &motions) {
         eprintln!("planning {} {} ...", run.motion, run.label);

@@ -39,6 +39,13 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
         )));
     }
     let root = &args.scenarios;
+    // A motion with a swing no motion can make has no plan to reproduce: say so before
+    // its runs spend their budgets (each run reports a file it cannot load itself).
+    for m in &motions {
+        if let Ok(sc) = crate::model::Scenario::load(&root.join(format!("{m}.toml"))) {
+            crate::model::reach::warn_of_barred_swings(&sc);
+        }
+    }
     let list = runs(args.table, &motions);
     let clock = Instant::now();
     let mut outcomes = Vec::with_capacity(list.len());
