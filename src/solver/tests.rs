@@ -1058,21 +1058,17 @@ fn a_deadline_stops_the_solve_without_restoring() {
     assert_at_hs71_optimum(&r);
 }
 
-/// min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5: the optimum is (0.75, −0.25).
-fn small_qp() -> Qp {
-    Qp {
+#[test]
+fn a_qp_past_its_deadline_stops_without_a_retry() {
+    // min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5
+    let qp = Qp {
         n: 2,
         p: vec![(0, 0, 1.0), (1, 1, 1.0)],
         q: vec![-1.0, 0.0],
         ineq: vec![(0, 0, 1.0), (0, 1, 1.0)],
         b_in: vec![0.5],
         ..Default::default()
-    }
-}
-
-#[test]
-fn a_qp_past_its_deadline_stops_without_a_retry() {
-    let qp = small_qp();
+    };
     let sol = qp.solve_by(1e-9, Some(Instant::now()));
     assert_eq!(sol.status, clarabel::solver::SolverStatus::MaxTime);
     assert_eq!(sol.first_status, None, "a stopped solve is not retried");
