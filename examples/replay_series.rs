@@ -6,7 +6,9 @@
 //! simulated and planned normal force and slip, and any unplanned contact.
 //! `replay_series PLAN unloaded [WINDOW]`: every 0.2 s (or WINDOW) segment replay,
 //! printing each step where a body in planned stance carries no simulated normal force
-//! (DESIGN.md's margin −1), with the time since its phase began and its separation.
+//! (DESIGN.md's margin −1) or a force outside its cone, with the time since its phase
+//! began and its separation, and whether the step straddles the body's touchdown (not
+//! judged).
 use multicontact::problem::Problem;
 use multicontact::sim::reference::Reference;
 use multicontact::sim::replay::{replay, ReplaySettings};
@@ -35,7 +37,7 @@ fn main() {
                 for b in s.metrics.bodies.iter().filter(|b| b.simulated_margin < 0.0) {
                     unloaded += 1;
                     println!(
-                        "{:.3} p{} (+{:.3} s into phase, +{:.3} s into window) body {} fn {:.1}/{:.1} ft {:.1}/{:.1} separation {:.2e}",
+                        "{:.3} p{} (+{:.5} s into phase, +{:.3} s into window) body {} fn {:.1}/{:.1} ft {:.1}/{:.1} separation {:.2e}{}",
                         s.t,
                         s.phase,
                         s.t - starts[s.phase],
@@ -45,7 +47,8 @@ fn main() {
                         b.planned[0],
                         b.simulated[1],
                         b.planned[1],
-                        b.separation
+                        b.separation,
+                        if b.arriving { " (arriving: not judged)" } else { "" }
                     );
                 }
             }

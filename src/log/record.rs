@@ -249,7 +249,8 @@ pub fn write_run(
             .map(|b| {
                 json!({"body": m.contacts[b.body].name, "slip": b.slip, "separation": b.separation,
                        "simulated_margin": b.simulated_margin, "planned_margin": b.planned_margin,
-                       "simulated_force": b.simulated, "planned_force": b.planned})
+                       "simulated_force": b.simulated, "planned_force": b.planned,
+                       "arriving": b.arriving})
             })
             .collect();
         let unplanned: Vec<&str> = mm

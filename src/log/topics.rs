@@ -124,7 +124,8 @@ fn validation_contacts() -> Value {
         json!({"t": num(), "bodies": {"type": "array", "items": object(json!({
             "body": {"type": "string"}, "slip": num(), "separation": num(),
             "simulated_margin": num(), "planned_margin": num(),
-            "simulated_force": vec2(), "planned_force": vec2()
+            "simulated_force": vec2(), "planned_force": vec2(),
+            "arriving": {"type": "boolean"}
         }), &["body", "slip", "separation", "simulated_margin", "planned_margin"])},
         "unplanned": {"type": "array", "items": {"type": "string"}}}),
         &["t", "bodies", "unplanned"],

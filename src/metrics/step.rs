@@ -32,6 +32,10 @@ pub struct BodyMetrics {
     /// Margins of the per-body sums (per-point friction is not unique in either model).
     pub simulated_margin: f64,
     pub planned_margin: f64,
+    /// The body's stance began inside this step: the plan has it in swing at the step's
+    /// start, so the step ran under the swing's torques and its impulse covers part of a
+    /// step of stance at most. Its simulated force is recorded but not judged.
+    pub arriving: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -84,7 +88,13 @@ pub fn step_metrics(
         .collect();
     forward_kinematics(m, ws, q);
     let phase = &sc.phases[plan.phase];
-    if plan.phase != tracker.phase {
+    let changed = plan.phase != tracker.phase;
+    let was_free: Vec<bool> = if changed {
+        tracker.origin.iter().map(Option::is_none).collect()
+    } else {
+        Vec::new()
+    };
+    if changed {
         let mut origin = vec![None; m.contacts.len()];
         for s in &phase.stances {
             // A body that stays in stance keeps its origin; one that arrives starts here.
@@ -130,6 +140,7 @@ pub fn step_metrics(
             planned,
             simulated_margin: margin(sc.friction, sim[0], sim[1]),
             planned_margin: margin(sc.friction, planned[0], planned[1]),
+            arriving: changed && was_free[s.body],
         });
     }
     let mut unplanned: Vec<usize> = contacts

@@ -59,6 +59,10 @@ fn contact_summary(start: f64, steps: &[Step]) -> ContactSummary {
         for b in &s.metrics.bodies {
             c.slip = c.slip.max(b.slip);
             c.separation = c.separation.max(b.separation);
+            if b.arriving {
+                // The step straddles its touchdown; an unloaded run starts after it.
+                continue;
+            }
             c.min_simulated_margin = c.min_simulated_margin.min(b.simulated_margin);
             if b.simulated[0] > 0.0 {
                 unloaded_since.remove(&b.body);
@@ -222,6 +226,7 @@ mod tests {
                 planned: [100.0, 0.0],
                 simulated_margin: crate::metrics::step::margin(1.0, f, 0.0),
                 planned_margin: 1.0,
+                arriving: false,
             })
             .collect();
         Step {

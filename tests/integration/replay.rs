@@ -405,3 +405,100 @@ fn replays_on_several_threads_give_the_serial_results_in_order() {
         );
     }
 }
+
+#[test]
+fn the_step_that_straddles_a_touchdown_is_not_judged_for_force() {
+    use multicontact::metrics::summary::summarize_segment;
+    use multicontact::problem::init::Init;
+    use multicontact::sim::reference::Reference;
+    use multicontact::sim::replay::{replay, ReplaySettings};
+    // `step`'s guess: stop-and-go through static postures, whose phase 2 puts a foot
+    // down. The durations are moved off the 1 ms grid so that the touchdown falls
+    // inside a step, as on a planned motion.
+    let sc = multicontact::model::Scenario::load(&crate::util::repo().join("scenarios/step.toml"))
+        .unwrap();
+    let problem = multicontact::problem::Problem::new(sc).unwrap();
+    let mut p = problem.initial_guess(Init::Posture);
+    for ph in &problem.map.phases {
+        p[ph.duration] += 3.7e-4;
+    }
+    let sc = &problem.sc;
+    let k = (1..sc.phases.len())
+        .find(|&k| {
+            sc.phases[k]
+                .stances
+                .iter()
+                .any(|s| sc.phases[k - 1].stance_of(s.body).is_none())
+        })
+        .expect("a touchdown");
+    let arriving: Vec<usize> = sc.phases[k]
+        .stances
+        .iter()
+        .map(|s| s.body)
+        .filter(|&b| sc.phases[k - 1].stance_of(b).is_none())
+        .collect();
+    let mut r = Reference::new(&problem, &p);
+    let t_down = r.phase_starts()[k];
+    let settings = ReplaySettings::default();
+    let dt = settings.world.dt;
+    let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
+    let run = replay(
+        &mut w,
+        &mut r,
+        t_down - 0.0102,
+        t_down + 0.0102,
+        &settings,
+        false,
+    );
+    let straddling: Vec<_> = run
+        .steps
+        .iter()
+        .filter(|s| s.metrics.bodies.iter().any(|b| b.arriving))
+        .collect();
+    assert_eq!(straddling.len(), 1, "one step holds the touchdown");
+    let s = straddling[0];
+    assert!(
+        s.t - dt < t_down && t_down <= s.t,
+        "the touchdown at {t_down} s is inside the step ending at {} s",
+        s.t
+    );
+    for b in &s.metrics.bodies {
+        assert_eq!(b.arriving, arriving.contains(&b.body), "body {}", b.body);
+    }
+    // Whatever force the straddling step shows, the summary judges only the others.
+    let judged = |steps: Vec<multicontact::sim::replay::Step>| {
+        let run = multicontact::sim::replay::Run {
+            steps,
+            ..run.clone()
+        };
+        summarize_segment(&run, None).contacts
+    };
+    let at = run.steps.iter().position(|x| x.t == s.t).unwrap();
+    let unload = |steps: &mut [multicontact::sim::replay::Step], i: usize| {
+        for b in steps[i].metrics.bodies.iter_mut() {
+            if arriving.contains(&b.body) {
+                b.simulated = [0.0, 0.0];
+                b.simulated_margin = -1.0;
+            }
+        }
+    };
+    // Every body-step loaded inside its cone, but for the touchdown's.
+    let mut steps = run.steps.clone();
+    for b in steps.iter_mut().flat_map(|x| x.metrics.bodies.iter_mut()) {
+        b.simulated = [100.0, 0.0];
+        b.simulated_margin = 0.5;
+    }
+    unload(&mut steps, at);
+    let c = judged(steps.clone());
+    assert_eq!(c.min_simulated_margin, 0.5);
+    assert_eq!(c.longest_unloaded, 0.0);
+    // The same unloaded step one step later is a step of stance, and judged.
+    unload(&mut steps, at + 1);
+    let c = judged(steps);
+    assert_eq!(c.min_simulated_margin, -1.0);
+    assert!(
+        (c.longest_unloaded - dt).abs() < 1e-9,
+        "{}",
+        c.longest_unloaded
+    );
+}
