@@ -140,6 +140,7 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
     let mut summary = json!({
         "scenario": sc.name,
         "status": r.status().name(),
+        "ended": super::ended(),
         "iterations": r.solve.iterations,
         "seconds": r.solve.seconds,
         "cost": r.solve.cost,
@@ -181,10 +182,17 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
 fn print_summary(r: &PlanResult, out: &Path) {
     let v = &r.verification;
     let sc = &r.problem.sc;
+    // A run stopped by Ctrl-C ends `failed` (the solver's word for any stop from
+    // outside); say why.
+    let status = if super::interrupted() {
+        format!("{} (interrupted)", r.status().name())
+    } else {
+        r.status().name().to_string()
+    };
     println!(
         "{}: {} after {} iterations in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
         sc.name,
-        r.status().name(),
+        status,
         r.solve.iterations,
         r.solve.seconds,
         r.solve.cost,

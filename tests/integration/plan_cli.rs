@@ -24,6 +24,8 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
     assert_eq!(code, 0, "stderr: {err}");
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON summary");
     assert_eq!(v["status"], "converged");
+    // Not stopped by Ctrl-C (an interrupted run says "interrupted" here).
+    assert_eq!(v["ended"], "finished");
     assert_eq!(v["scenario"], "balance");
     assert!(v["iterations"].as_u64().unwrap() > 0);
     assert!(v["problem"]["parameters"].as_u64().unwrap() > 0);
