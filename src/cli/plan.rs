@@ -191,12 +191,7 @@ fn print_summary(r: &PlanResult, out: &Path) {
     };
     println!(
         "{}: {} after {} iterations in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
-        sc.name,
-        status,
-        r.solve.iterations,
-        r.solve.seconds,
-        r.solve.cost,
-        v.duration
+        sc.name, status, r.solve.iterations, r.solve.seconds, r.solve.cost, v.duration
     );
     println!(
         "  problem: {} parameters, {} constraints; init {:?}",
