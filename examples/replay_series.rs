@@ -31,6 +31,9 @@ fn main() {
         let (mut steps, mut unloaded) = (0usize, 0usize);
         while t0 < d - 1e-9 {
             let t1 = (t0 + win).min(d);
+            // A fresh world per window, as `simulate` and `validate` replay them (a
+            // reused one would start with the last window's contacts warm).
+            let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
             let run = replay(&mut w, &mut r, t0, t1, &settings, false);
             for s in &run.steps {
                 steps += 1;
