@@ -22,7 +22,6 @@ fn main() {
     let mut r = Reference::new(&problem, &pf.parameters);
     let sc = &problem.sc;
     let settings = ReplaySettings::default();
-    let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
     let d = r.duration();
     if args.get(2).is_some_and(|a| a == "unloaded") {
         let win: f64 = args.get(3).map_or(0.2, |s| s.parse().expect("WINDOW"));
@@ -60,6 +59,7 @@ fn main() {
         println!("{unloaded} unloaded body-steps in {steps} steps");
         return;
     }
+    let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
     let window = args.len() >= 4;
     let (t0, t1) = if window {
         (args[2].parse().expect("T0"), args[3].parse().expect("T1"))
