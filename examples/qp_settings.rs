@@ -13,6 +13,28 @@ fn main() {
     ))
     .expect("parse");
     let (n, m_eq) = (qp.n, qp.b_eq.len());
+    let mut qp = qp;
+    // `QP_EIG=1`: P's extreme eigenvalues (dense; a few seconds at 2 000 variables).
+    if std::env::var("QP_EIG").is_ok() {
+        let mut d = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for &(i, j, v) in &qp.p {
+            d[(i, j)] += v;
+            if i != j {
+                d[(j, i)] += v;
+            }
+        }
+        let e = d.symmetric_eigenvalues();
+        let (lo, hi) = (e.min(), e.max());
+        let neg = e.iter().filter(|&&x| x < 0.0).count();
+        println!("P eigenvalues: min {lo:.3e}, max {hi:.3e}, {neg} negative");
+    }
+    // `QP_DIAG=x`: x added to P's diagonal.
+    if let Some(x) = std::env::var("QP_DIAG")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        qp.p.extend((0..n).map(|i| (i, i, x)));
+    }
     let (p, a, b, cones) = qp.clarabel_data();
     println!(
         "{n} variables, {m_eq} equalities, {} inequalities, P nnz {}, A nnz {}",
@@ -67,6 +89,39 @@ fn main() {
                 tol_gap_abs: 1e-8,
                 tol_gap_rel: 1e-8,
                 tol_feas: 1e-8,
+                ..tight()
+            },
+        ),
+        (
+            "tight, equilibration scales 1e-6..1e6, 50 passes",
+            DefaultSettings {
+                equilibrate_min_scaling: 1e-6,
+                equilibrate_max_scaling: 1e6,
+                equilibrate_max_iter: 50,
+                ..tight()
+            },
+        ),
+        (
+            "tight, dynamic regularisation delta 1e-5",
+            DefaultSettings {
+                dynamic_regularization_delta: 1e-5,
+                ..tight()
+            },
+        ),
+        (
+            "tight, 50 refinements",
+            DefaultSettings {
+                iterative_refinement_max_iter: 50,
+                ..tight()
+            },
+        ),
+        (
+            "tight at static regularisation $QP_REG (default 3e-8)",
+            DefaultSettings {
+                static_regularization_constant: std::env::var("QP_REG")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(3e-8),
                 ..tight()
             },
         ),

@@ -10,7 +10,7 @@ use crate::scalar::Taylor;
 use nalgebra::{DMatrix, DVector};
 
 /// Constrained accelerations: `[M Jᵀ; J 0] [q̈; −λ] = [Sᵀτ − h; −J̇q̇]`.
-fn constrained_acceleration(
+pub fn constrained_acceleration(
     sc: &Scenario,
     bodies: &[usize],
     q: &[f64],

@@ -2,6 +2,7 @@
 //! and the open-loop replay of one against the other.
 
 pub mod feedforward;
+pub mod ideal;
 pub mod reference;
 pub mod replay;
 pub mod replays;

@@ -585,6 +585,7 @@ pub fn correction(
         status: clarabel::solver::SolverStatus::Solved,
         iterations: 0,
         first_status: None,
+        retries: 0,
     };
     newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
@@ -673,6 +674,7 @@ mod tests {
             status: SolverStatus::Solved,
             iterations: 0,
             first_status: None,
+            retries: 0,
         }
     }
 
@@ -820,6 +822,7 @@ mod tests {
             status: SolverStatus::Solved,
             iterations: 0,
             first_status: None,
+            retries: 0,
         };
         let mut all = active_rows(&p, &sol);
         assert_eq!(all, vec![true, false, false]);

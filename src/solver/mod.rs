@@ -480,7 +480,10 @@ pub fn solve<N: Nlp>(
                 t_solve.elapsed().as_secs_f64() * 1e3,
                 sol.iterations,
                 match sol.first_status {
-                    Some(s) => format!(" (retried after {s:?})"),
+                    Some(s) => format!(
+                        " (retried after {s:?}, {})",
+                        if sol.retries > 1 { "robust" } else { "regularised" }
+                    ),
                     None => String::new(),
                 }
             );

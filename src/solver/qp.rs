@@ -42,10 +42,12 @@ pub struct QpSolution {
     pub z_eq: Vec<f64>,
     pub z_in: Vec<f64>,
     pub status: SolverStatus,
-    /// Interior-point iterations (both solves' when the robust retry was needed).
+    /// Interior-point iterations (every attempt's when a retry was needed).
     pub iterations: u32,
-    /// The tight solve's status when the robust retry was needed.
+    /// The tight solve's status when a retry was needed.
     pub first_status: Option<SolverStatus>,
+    /// Retries made: 0, 1 ([`regularised_settings`]) or 2 (then [`robust_settings`]).
+    pub retries: u32,
 }
 
 /// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
@@ -57,8 +59,8 @@ impl Qp {
         self.solve_to(TIGHT_TOL)
     }
 
-    /// Solved to Clarabel's gap and feasibility tolerances `tol` (see [`settings_at`]),
-    /// and again with [`robust_settings`] when that fails.
+    /// Solved to Clarabel's gap and feasibility tolerances `tol` (see [`settings_at`]);
+    /// when that fails, again with [`regularised_settings`], then [`robust_settings`].
     pub fn solve_to(&self, tol: f64) -> QpSolution {
         self.solve_by(tol, None)
     }
@@ -93,6 +95,23 @@ impl Qp {
         if first.status == SolverStatus::MaxTime {
             return first;
         }
+        let mut middle = solve_with(
+            &p,
+            &self.q,
+            &a,
+            &b,
+            &cones,
+            within(regularised_settings(tol)),
+            m_eq,
+            n,
+        );
+        middle.first_status = Some(first.status);
+        middle.iterations += first.iterations;
+        middle.retries = 1;
+        if ok(middle.status) || middle.status == SolverStatus::MaxTime {
+            self.dump("MULTICONTACT_QP_DUMP", "regularised");
+            return middle;
+        }
         let mut second = solve_with(
             &p,
             &self.q,
@@ -110,7 +129,8 @@ impl Qp {
             if ok(second.status) { "retried" } else { "both" },
         );
         second.first_status = Some(first.status);
-        second.iterations += first.iterations;
+        second.iterations += middle.iterations;
+        second.retries = 2;
         second
     }
 }
@@ -196,7 +216,20 @@ pub fn settings_at(tol: f64) -> DefaultSettings<f64> {
     }
 }
 
-/// The retry's settings: a solve that failed at the tight tolerances (nearly dependent
+/// The first retry's settings: the first solve's tolerances at five times Clarabel's
+/// static regularisation. With the computed curvature (P's eigenvalues from 1e-8 to
+/// 2e8 on walk) nearly every first solve failed in its first factorisation; at 5e-8
+/// those of walk case 1 solve at the tight tolerances, in fewer iterations than the
+/// robust retry (41 against 57) and closer to the optimum (the robust retry's 1e-7
+/// moves one's objective by 1 %; `examples/qp_settings.rs`, README, session 24).
+pub fn regularised_settings(tol: f64) -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        static_regularization_constant: 5e-8,
+        ..settings_at(tol)
+    }
+}
+
+/// The last retry's settings: a solve that failed at the tight tolerances (nearly dependent
 /// rows, BFGS blocks spanning many decades) usually succeeds at Clarabel's default
 /// tolerances with a stronger static regularisation.
 pub fn robust_settings() -> DefaultSettings<f64> {
@@ -250,6 +283,7 @@ fn solve_with(
                 status: SolverStatus::NumericalError,
                 iterations: 0,
                 first_status: None,
+                retries: 0,
             };
         }
     };
@@ -262,5 +296,6 @@ fn solve_with(
         status: sol.status,
         iterations: sol.iterations,
         first_status: None,
+        retries: 0,
     }
 }

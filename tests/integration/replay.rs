@@ -502,3 +502,47 @@ fn the_step_that_straddles_a_touchdown_is_not_judged_for_force() {
         c.longest_unloaded
     );
 }
+
+#[test]
+fn the_models_own_dynamics_follow_the_plan_and_an_ideal_engine_drifts_first_order() {
+    use multicontact::problem::init::Init;
+    use multicontact::sim::ideal::{replay_window, Integrator};
+    use multicontact::sim::reference::Reference;
+    // `step`'s guess in its single-support phase: the joints blend between two static
+    // postures while the base follows from the stance foot and the forces and torques
+    // from the floating-base dynamics, so the plan is consistent with the model's
+    // dynamics by construction, whether or not it is optimal.
+    let sc = multicontact::model::Scenario::load(&crate::util::repo().join("scenarios/step.toml"))
+        .unwrap();
+    let problem = multicontact::problem::Problem::new(sc).unwrap();
+    let p = problem.initial_guess(Init::Posture);
+    let k = (0..problem.sc.phases.len())
+        .find(|&k| problem.sc.phases[k].stances.len() == 1)
+        .expect("a single-support phase");
+    let mut r = Reference::new(&problem, &p);
+    let (start, duration) = (r.phase_starts()[k], r.phase_durations()[k]);
+    let (t0, t1) = (start + 0.3 * duration, start + 0.3 * duration + 0.2);
+    assert!(t1 < start + duration);
+    let mut end = |h: f64, i: Integrator| replay_window(&mut r, t0, t1, h, i, |_, _| {}).joint;
+    let (r1, r2) = (end(1e-3, Integrator::Rk4), end(5e-4, Integrator::Rk4));
+    let (e1, e2) = (end(1e-3, Integrator::Engine), end(5e-4, Integrator::Engine));
+    let lag = end(1e-3, Integrator::EngineLagCorrected);
+    // RK4 converges onto the plan at fourth order (measured 8.8e-8 and 5.5e-9 rad): the
+    // plan is a solution of the model's dynamics. A torque or force that did not match
+    // them would leave a drift that no step size removes.
+    let rk4_order = (r1 / r2).log2();
+    assert!(
+        rk4_order > 3.5,
+        "RK4 order {rk4_order:.2} ({r1:.3e}, {r2:.3e})"
+    );
+    assert!(r2 < 1e-7, "RK4 at 0.5 ms ends {r2:.3e} rad off the plan");
+    // The ideal engine's drift is its discretisation, first order in the step
+    // (measured 4.1e-2 and 2.0e-2 rad).
+    let order = (e1 / e2).log2();
+    assert!(
+        (0.8..1.2).contains(&order),
+        "engine order {order:.2} ({e1:.3e}, {e2:.3e})"
+    );
+    // The lag-corrected torque takes out its first-order term (measured 8.0e-5 rad).
+    assert!(lag < 0.01 * e1, "lag-corrected {lag:.3e} against {e1:.3e}");
+}
