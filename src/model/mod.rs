@@ -1,6 +1,7 @@
 //! The robot and its world: files, the immutable model, and the algorithms that read
 //! it (kinematics, dynamics, the stance-computed base, static postures).
 
+pub mod constrained;
 pub mod dynamics;
 pub mod kinematics;
 pub mod posture;

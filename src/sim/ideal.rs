@@ -11,7 +11,7 @@
 //! - [`Integrator::EngineLagCorrected`] is that engine fed [`lag_corrected_torque`].
 
 use super::reference::{Reference, Sample};
-use crate::metrics::linearised::constrained_acceleration;
+use crate::model::constrained::constrained_acceleration;
 use nalgebra::{DMatrix, DVector};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -78,16 +78,9 @@ impl Qp {
             }
             s
         };
-        let first = solve_with(
-            &p,
-            &self.q,
-            &a,
-            &b,
-            &cones,
-            within(settings_at(tol)),
-            m_eq,
-            n,
-        );
+        let attempt =
+            |s: DefaultSettings<f64>| solve_with(&p, &self.q, &a, &b, &cones, within(s), m_eq, n);
+        let first = attempt(settings_at(tol));
         if ok(first.status) {
             self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
             return first;
@@ -95,16 +88,7 @@ impl Qp {
         if first.status == SolverStatus::MaxTime {
             return first;
         }
-        let mut middle = solve_with(
-            &p,
-            &self.q,
-            &a,
-            &b,
-            &cones,
-            within(regularised_settings(tol)),
-            m_eq,
-            n,
-        );
+        let mut middle = attempt(regularised_settings(tol));
         middle.first_status = Some(first.status);
         middle.iterations += first.iterations;
         middle.retries = 1;
@@ -112,18 +96,9 @@ impl Qp {
             self.dump("MULTICONTACT_QP_DUMP", "regularised");
             return middle;
         }
-        let mut second = solve_with(
-            &p,
-            &self.q,
-            &a,
-            &b,
-            &cones,
-            within(robust_settings()),
-            m_eq,
-            n,
-        );
+        let mut second = attempt(robust_settings());
         // For studying the failures offline (`examples/qp_settings.rs`); `_both` when the
-        // retry failed too.
+        // retries failed too.
         self.dump(
             "MULTICONTACT_QP_DUMP",
             if ok(second.status) { "retried" } else { "both" },

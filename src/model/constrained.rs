@@ -1,0 +1,91 @@
+//! The stance-constrained dynamics: the stance bodies' contact frames held by bilateral
+//! constraints, as the linearised instability rate and the ideal replay (`sim::ideal`)
+//! need them.
+
+use super::dynamics::{mass_matrix, rnea};
+use super::kinematics::{angle_jacobian, contact_frame, forward_kinematics, point_jacobian};
+use super::{Scenario, Workspace};
+use crate::scalar::Taylor;
+use nalgebra::{DMatrix, DVector};
+
+/// Constrained accelerations: `[M Jᵀ; J 0] [q̈; −λ] = [Sᵀτ − h; −J̇q̇]`, the stance
+/// `bodies` held.
+pub fn constrained_acceleration(
+    sc: &Scenario,
+    bodies: &[usize],
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> DVector<f64> {
+    let m = &sc.model;
+    let dof = m.dof();
+    let mut ws = Workspace::<f64>::new(m);
+    let mut h = vec![0.0; dof];
+    rnea(m, &mut ws, q, qd, &vec![0.0; dof], &mut h);
+    let mut mm = vec![0.0; dof * dof];
+    mass_matrix(m, &mut ws, q, &mut mm);
+    let jac = constraint_jacobian(sc, bodies, q);
+    let jdqd = constraint_bias(sc, bodies, q, qd);
+    let r = jac.nrows();
+    let mut kkt = DMatrix::<f64>::zeros(dof + r, dof + r);
+    let mut rhs = DVector::<f64>::zeros(dof + r);
+    for i in 0..dof {
+        for j in 0..dof {
+            kkt[(i, j)] = mm[i * dof + j];
+        }
+        rhs[i] = -h[i] + if i >= 3 { tau[i - 3] } else { 0.0 };
+    }
+    for a in 0..r {
+        for j in 0..dof {
+            kkt[(dof + a, j)] = jac[(a, j)];
+            kkt[(j, dof + a)] = jac[(a, j)];
+        }
+        rhs[dof + a] = -jdqd[a];
+    }
+    // Redundant constraints (a closed chain's) make the KKT matrix singular: least
+    // squares through the SVD gives the same accelerations.
+    let x = kkt.svd(true, true).solve(&rhs, 1e-10).expect("SVD solve");
+    x.rows(0, dof).into_owned()
+}
+
+/// Rows: x, y, θ of every stance body's contact frame.
+pub fn constraint_jacobian(sc: &Scenario, bodies: &[usize], q: &[f64]) -> DMatrix<f64> {
+    let m = &sc.model;
+    let dof = m.dof();
+    let mut ws = Workspace::<f64>::new(m);
+    forward_kinematics(m, &mut ws, q);
+    let mut jac = DMatrix::zeros(3 * bodies.len(), dof);
+    let mut cols = vec![[0.0; 2]; dof];
+    let mut ang = vec![0.0; dof];
+    for (k, &b) in bodies.iter().enumerate() {
+        let f = contact_frame(m, &ws, b);
+        let link = m.contacts[b].link;
+        point_jacobian(m, &ws, link, [f[0], f[1]], &mut cols);
+        angle_jacobian(m, link, &mut ang);
+        for j in 0..dof {
+            jac[(3 * k, j)] = cols[j][0];
+            jac[(3 * k + 1, j)] = cols[j][1];
+            jac[(3 * k + 2, j)] = ang[j];
+        }
+    }
+    jac
+}
+
+/// `J̇q̇`: the frames' acceleration when `q̈ = 0`, from a second-order Taylor expansion
+/// along `q + q̇ t`.
+fn constraint_bias(sc: &Scenario, bodies: &[usize], q: &[f64], qd: &[f64]) -> Vec<f64> {
+    let m = &sc.model;
+    let mut ws = Workspace::<Taylor<f64, 3>>::new(m);
+    let qt: Vec<Taylor<f64, 3>> = q
+        .iter()
+        .zip(qd)
+        .map(|(&a, &b)| Taylor::from_coeffs([a, b, 0.0]))
+        .collect();
+    forward_kinematics(m, &mut ws, &qt);
+    let mut out = Vec::with_capacity(3 * bodies.len());
+    for &b in bodies {
+        let f = contact_frame(m, &ws, b);
+        out.extend(f.iter().map(|x| 2.0 * x.c[2]));
+    }
+    out
+}
