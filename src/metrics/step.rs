@@ -52,6 +52,29 @@ pub struct StepMetrics {
     pub planned_point_margin: f64,
 }
 
+/// How far a configuration is from the plan's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drift {
+    /// |base position − plan| (m).
+    pub base_position: f64,
+    /// |base angle − plan| (rad).
+    pub base_angle: f64,
+    /// max |joint − plan| (rad).
+    pub joint: f64,
+}
+
+/// The drift of configuration `q` from the plan's `plan_q` (model convention).
+pub fn drift(q: &[f64], plan_q: &[f64]) -> Drift {
+    Drift {
+        base_position: (q[0] - plan_q[0]).hypot(q[1] - plan_q[1]),
+        base_angle: (q[2] - plan_q[2]).abs(),
+        joint: q[3..]
+            .iter()
+            .zip(&plan_q[3..])
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs())),
+    }
+}
+
 /// Where each stance body was when its stance began, for slip.
 pub struct StanceTracker {
     phase: usize,
@@ -153,10 +176,11 @@ pub fn step_metrics(
         .collect();
     unplanned.sort_unstable();
     unplanned.dedup();
+    let d = drift(q, &plan.q);
     StepMetrics {
-        base_position: (q[0] - plan.q[0]).hypot(q[1] - plan.q[1]),
-        base_angle: (q[2] - plan.q[2]).abs(),
-        joint: joints.iter().fold(0.0f64, |a, e| a.max(e.abs())),
+        base_position: d.base_position,
+        base_angle: d.base_angle,
+        joint: d.joint,
         joints,
         bodies,
         unplanned,

@@ -10,7 +10,8 @@
 //!   engine drifts; what Rapier drifts beyond it is Rapier's.
 //! - [`Integrator::EngineLagCorrected`] is that engine fed [`lag_corrected_torque`].
 
-use super::reference::{Reference, Sample};
+use super::reference::Reference;
+use crate::metrics::step::{drift, Drift};
 use crate::model::constrained::constrained_acceleration;
 use nalgebra::{DMatrix, DVector};
 
@@ -23,17 +24,6 @@ pub enum Integrator {
     Engine,
     /// As `Engine`, fed [`lag_corrected_torque`].
     EngineLagCorrected,
-}
-
-/// The drift from the plan at the end of a window (as `simulate` reports a segment's).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WindowDrift {
-    /// Base frame origin (m).
-    pub base_position: f64,
-    /// Base angle (rad).
-    pub base_angle: f64,
-    /// Largest joint angle error (rad).
-    pub joint: f64,
 }
 
 /// The stance bodies of the phase at `t`.
@@ -54,19 +44,9 @@ fn acceleration(reference: &mut Reference, t: f64, q: &[f64], v: &[f64], tau: &[
         .collect()
 }
 
-fn drift(q: &[f64], plan: &Sample) -> WindowDrift {
-    WindowDrift {
-        base_position: ((q[0] - plan.q[0]).powi(2) + (q[1] - plan.q[1]).powi(2)).sqrt(),
-        base_angle: (q[2] - plan.q[2]).abs(),
-        joint: q[3..]
-            .iter()
-            .zip(&plan.q[3..])
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs())),
-    }
-}
-
 /// Replays `[t0, t1]` in steps of `h` from the plan's state at `t0`, calling `each` with
-/// the time and the drift after every step; returns the drift at the end. Meant for
+/// the time and the drift after every step (as `simulate` judges a segment's end);
+/// returns the drift at the end. Meant for
 /// windows inside one phase: at a touchdown the arriving body is constrained from that
 /// instant on, with whatever velocity it has.
 pub fn replay_window(
@@ -75,8 +55,8 @@ pub fn replay_window(
     t1: f64,
     h: f64,
     integrator: Integrator,
-    mut each: impl FnMut(f64, &WindowDrift),
-) -> WindowDrift {
+    mut each: impl FnMut(f64, &Drift),
+) -> Drift {
     let start = reference.sample(t0);
     let mut q = start.q.clone();
     let mut v: Vec<f64> = match integrator {
@@ -90,7 +70,7 @@ pub fn replay_window(
     };
     let dof = q.len();
     let n = ((t1 - t0) / h).round().max(0.0) as usize;
-    let mut last = drift(&q, &start);
+    let mut last = drift(&q, &start.q);
     for k in 0..n {
         let t = t0 + k as f64 * h;
         match integrator {
@@ -129,7 +109,7 @@ pub fn replay_window(
             }
         }
         let plan = reference.sample(t + h);
-        last = drift(&q, &plan);
+        last = drift(&q, &plan.q);
         each(t + h, &last);
     }
     last
@@ -145,16 +125,19 @@ pub fn lag_corrected_torque(reference: &mut Reference, t: f64, h: f64, tau: &mut
     let dof = s.q.len();
     let n = dof - 3;
     let lag: Vec<f64> = (0..dof).map(|i| s.qd[i] - 0.5 * h * s.qdd[i]).collect();
-    let a0 = acceleration(reference, t, &s.q, &lag, &s.tau);
+    let bodies = stance_bodies(reference, t);
+    let sc = reference.scenario();
+    let acc = |v: &[f64], tau: &[f64]| constrained_acceleration(sc, &bodies, &s.q, v, tau);
+    let a0 = acc(&lag, &s.tau);
     // What the lag changes, not the plan's own acceleration against the model's: those
     // also differ by a closed chain's closure residual, which no torque removes.
-    let exact = acceleration(reference, t, &s.q, &s.qd, &s.tau);
+    let exact = acc(&s.qd, &s.tau);
     // Joint rows of ∂a/∂τ (the acceleration is affine in τ).
     let mut b = DMatrix::<f64>::zeros(n, n);
     for j in 0..n {
         let mut tj = s.tau.clone();
         tj[j] += 1.0;
-        let aj = acceleration(reference, t, &s.q, &lag, &tj);
+        let aj = acc(&lag, &tj);
         for i in 0..n {
             b[(i, j)] = aj[3 + i] - a0[3 + i];
         }
