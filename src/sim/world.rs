@@ -140,6 +140,27 @@ impl World {
             InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
         let mut owners = HashMap::new();
         let base_com = model.links[model.base].com;
+        // Surfaces first: a pair's collider 1 is the one of lower index, and a tracked
+        // contact manifold keeps its normal in collider 1's frame. With the surface there,
+        // a stance foot's normal stays the surface's; with the foot there, it turns with
+        // the foot (walk: 6e-5 rad), and so does the friction cone the solver clamps to.
+        for (k, s) in surfaces.iter().enumerate() {
+            let n = s.normal();
+            let mid = [(s.from[0] + s.to[0]) / 2.0, (s.from[1] + s.to[1]) / 2.0];
+            let centre = [
+                mid[0] - n[0] * SURFACE_DEPTH / 2.0,
+                mid[1] - n[1] * SURFACE_DEPTH / 2.0,
+            ];
+            let rb = pw.bodies.insert(RigidBodyBuilder::fixed().build());
+            let col = ColliderBuilder::cuboid(s.length() / 2.0, SURFACE_DEPTH / 2.0)
+                .position(Pose::new(v(centre), s.angle()))
+                .friction(friction)
+                .restitution(0.0)
+                .collision_groups(surface_groups)
+                .build();
+            let h = pw.colliders.insert_with_parent(col, rb, &mut pw.bodies);
+            owners.insert(h, Owner::Surface(k));
+        }
 
         let mut bodies = vec![RigidBodyHandle::invalid(); model.links.len()];
         for (i, l) in model.links.iter().enumerate() {
@@ -213,23 +234,6 @@ impl World {
                     .insert_with_parent(col, bodies[i], &mut pw.bodies);
                 owners.insert(h, Owner::Link { link: i, body });
             }
-        }
-        for (k, s) in surfaces.iter().enumerate() {
-            let n = s.normal();
-            let mid = [(s.from[0] + s.to[0]) / 2.0, (s.from[1] + s.to[1]) / 2.0];
-            let centre = [
-                mid[0] - n[0] * SURFACE_DEPTH / 2.0,
-                mid[1] - n[1] * SURFACE_DEPTH / 2.0,
-            ];
-            let rb = pw.bodies.insert(RigidBodyBuilder::fixed().build());
-            let col = ColliderBuilder::cuboid(s.length() / 2.0, SURFACE_DEPTH / 2.0)
-                .position(Pose::new(v(centre), s.angle()))
-                .friction(friction)
-                .restitution(0.0)
-                .collision_groups(surface_groups)
-                .build();
-            let h = pw.colliders.insert_with_parent(col, rb, &mut pw.bodies);
-            owners.insert(h, Owner::Surface(k));
         }
 
         for j in &model.joints {

@@ -546,3 +546,62 @@ fn the_models_own_dynamics_follow_the_plan_and_an_ideal_engine_drifts_first_orde
     // The lag-corrected torque takes out its first-order term (measured 8.0e-5 rad).
     assert!(lag < 0.01 * e1, "lag-corrected {lag:.3e} against {e1:.3e}");
 }
+
+#[test]
+fn a_sliding_stance_foot_is_held_to_the_surfaces_friction_cone() {
+    use multicontact::metrics::step::margin;
+    use multicontact::problem::init::Init;
+    use multicontact::sim::reference::Reference;
+    // The standing walker on a nearly frictionless ground, its hip pushed: the foot
+    // slides flat (it turns by less than the 1° within which Rapier keeps tracking a
+    // manifold), so Rapier's Coulomb clamp is active on it. The cone it clamps to is
+    // about the contact normal; if that turned with the foot (a tracked manifold keeps
+    // its normal in collider 1's frame), the force would leave the ground's cone by about
+    // the foot's turn over μ: with the foot as collider 1 the least margin against the
+    // ground was −0.245 here, and 18 steps saturated instead of 73.
+    let problem = standing_plan();
+    let sc = &problem.sc;
+    let p = problem.initial_guess(Init::Posture);
+    let mut r = Reference::new(&problem, &p);
+    let s = r.sample(0.0);
+    let mu = 0.002;
+    let mut w = World::new(&sc.model, &sc.surfaces, mu, WorldSettings::default());
+    w.set_state(&s.q, &vec![0.0; s.qd.len()]);
+    let link = sc.model.contacts[0].link;
+    let foot0 = w.link_frames()[link][2];
+    let mut tau = s.tau.clone();
+    tau[0] += 3.0;
+    let (mut least, mut saturated, mut tilt) = (f64::INFINITY, 0, 0.0f64);
+    for _ in 0..100 {
+        w.set_torques(&sc.model, &tau);
+        w.step();
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for c in w.contacts().iter().filter(|c| c.body == Some(0)) {
+            fx += c.force[0];
+            fy += c.force[1];
+        }
+        if fy <= 0.0 {
+            continue;
+        }
+        let m = margin(mu, fy, fx);
+        least = least.min(m);
+        if m < 1e-9 {
+            saturated += 1;
+        }
+        tilt = tilt.max((w.link_frames()[link][2] - foot0).abs());
+    }
+    eprintln!("sliding foot: {saturated} saturated steps, least margin {least:.3e}, foot turned up to {tilt:.2e} rad");
+    assert!(
+        saturated > 50,
+        "the foot must slide: {saturated} saturated steps"
+    );
+    assert!(
+        tilt > 1e-6 && tilt < 1f64.to_radians(),
+        "the foot must turn a little, within Rapier's tracking, while it slides: {tilt} rad"
+    );
+    // Only the clamp's round-off is left (−2.2e-16).
+    assert!(
+        least > -1e-12,
+        "least margin against the ground's cone {least}"
+    );
+}
