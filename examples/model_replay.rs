@@ -1,10 +1,11 @@
-//! `cargo run --release --example model_replay -- PLAN T0 T1 [H] [rk4|engine|lag]`:
+//! `cargo run --release --example model_replay -- PLAN T0 T1 [H] [rk4|engine|lag|velocity]`:
 //! the plan's window `[T0, T1]` replayed by the model's own constrained dynamics instead
 //! of Rapier (`multicontact::sim::ideal`), printing the drift from the plan every 10 ms.
 //! `rk4` (the default) measures the plan's consistency with its own dynamics; `engine`
 //! is an ideal time-stepping engine (semi-implicit Euler, the torque sampled at each
 //! step's start, the velocity started half a step back, exact contacts); `lag` that
-//! engine fed the lag-corrected torque. Against `simulate`'s windows they separate what
+//! engine fed the lag-corrected torque; `velocity` that engine with Rapier's kind of
+//! contact (velocity level: each step brings the stance bodies to rest). Against `simulate`'s windows they separate what
 //! the discretisation costs any such engine from what Rapier adds (README, "The
 //! replay", session 24).
 use multicontact::problem::Problem;
@@ -21,7 +22,8 @@ fn main() {
         "rk4" => Integrator::Rk4,
         "engine" => Integrator::Engine,
         "lag" => Integrator::EngineLagCorrected,
-        other => panic!("unknown integrator {other}: rk4, engine or lag"),
+        "velocity" => Integrator::EngineVelocityContact,
+        other => panic!("unknown integrator {other}: rk4, engine, lag or velocity"),
     };
     let (pf, sc) = multicontact::log::read::load_plan(std::path::Path::new(path)).expect("plan");
     let problem = Problem::new(sc).expect("problem");

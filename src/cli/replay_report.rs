@@ -140,6 +140,13 @@ pub fn print_report(
     if let Some(f) = r.feedback_ratio {
         println!("  feedback effort ratio (RMS feedback / RMS planned torque) {f:.3}");
     }
+    if let Some([rapier, ideal]) = r.worst_joint_windows() {
+        println!(
+            "  joint drift of a window, Rapier against an ideal engine (exact contacts, fed alike): \
+             worst Rapier {:.3e} rad at {:.2}-{:.2} s (ideal {:.3e}); worst ideal {:.3e} rad at {:.2}-{:.2} s (Rapier {:.3e})",
+            rapier.1, rapier.0.start, rapier.0.end, rapier.2, ideal.2, ideal.0.start, ideal.0.end, ideal.1
+        );
+    }
     println!(
         "  {:<30} {:>12} {:>12} {:>5}  verdict",
         "metric", "value", "threshold", "unit"

@@ -291,15 +291,15 @@ pub fn write_segments(
     segs: &[crate::metrics::summary::SegmentSummary],
 ) -> Result<(), Error> {
     for s in segs {
-        log.write(
-            &topics::SEGMENTS,
-            nanos(s.end),
-            &json!({"start": s.start, "end": s.end, "kind": if s.phase.is_some() { "phase" } else { "window" },
+        let mut m = json!({"start": s.start, "end": s.end, "kind": if s.phase.is_some() { "phase" } else { "window" },
                     "base_position": s.base_position, "base_angle": s.base_angle, "joint": s.joint,
                     "slip": s.contacts.slip, "separation": s.contacts.separation,
                     "min_simulated_margin": s.contacts.min_simulated_margin,
-                    "longest_unloaded": s.contacts.longest_unloaded}),
-        )?;
+                    "longest_unloaded": s.contacts.longest_unloaded});
+        if let Some(d) = s.ideal_engine {
+            m["ideal_engine"] = json!(d);
+        }
+        log.write(&topics::SEGMENTS, nanos(s.end), &m)?;
     }
     Ok(())
 }

@@ -138,7 +138,9 @@ fn segments() -> Value {
         json!({"start": num(), "end": num(), "kind": {"enum": ["window", "phase"]},
                "base_position": num(), "base_angle": num(), "joint": num(),
                "slip": num(), "separation": num(), "min_simulated_margin": num(),
-               "longest_unloaded": num()}),
+               "longest_unloaded": num(),
+               "ideal_engine": {"type": "object", "properties": {
+                   "base_position": num(), "base_angle": num(), "joint": num()}}}),
         &[
             "start",
             "end",

@@ -53,7 +53,7 @@ pub struct StepMetrics {
 }
 
 /// How far a configuration is from the plan's.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Drift {
     /// |base position − plan| (m).
     pub base_position: f64,

@@ -90,6 +90,11 @@ pub struct SegmentSummary {
     pub base_angle: f64,
     pub joint: f64,
     pub contacts: ContactSummary,
+    /// The same window replayed by an ideal engine (`sim::ideal`: the model's own
+    /// dynamics with exact contacts, fed as Rapier is): what any such engine drifts at
+    /// this step, so that the rest is Rapier's. Windows of open-loop sampled replays only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ideal_engine: Option<crate::metrics::step::Drift>,
 }
 
 pub fn summarize_segment(run: &Run, phase: Option<usize>) -> SegmentSummary {
@@ -108,6 +113,7 @@ pub fn summarize_segment(run: &Run, phase: Option<usize>) -> SegmentSummary {
         base_angle: a,
         joint: j,
         contacts: contact_summary(run.start, &run.steps),
+        ideal_engine: None,
     }
 }
 

@@ -48,6 +48,46 @@ pub fn constrained_acceleration(
     x.rows(0, dof).into_owned()
 }
 
+/// One step of a velocity-level contact (as Rapier's): the velocity `v⁺` after a step
+/// `h` from `(q, v)`, with `[M Jᵀ; J 0] [v⁺; −λ] = [M v + h (Sᵀτ − h(q, v)); 0]`, the
+/// stance `bodies` brought to rest at `q` rather than held at zero acceleration.
+pub fn contact_projected_velocity(
+    sc: &Scenario,
+    bodies: &[usize],
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    step: f64,
+) -> DVector<f64> {
+    let m = &sc.model;
+    let dof = m.dof();
+    let mut ws = Workspace::<f64>::new(m);
+    let mut h = vec![0.0; dof];
+    rnea(m, &mut ws, q, qd, &vec![0.0; dof], &mut h);
+    let mut mm = vec![0.0; dof * dof];
+    mass_matrix(m, &mut ws, q, &mut mm);
+    let jac = constraint_jacobian(sc, bodies, q);
+    let r = jac.nrows();
+    let mut kkt = DMatrix::<f64>::zeros(dof + r, dof + r);
+    let mut rhs = DVector::<f64>::zeros(dof + r);
+    for i in 0..dof {
+        let mut mv = 0.0;
+        for j in 0..dof {
+            kkt[(i, j)] = mm[i * dof + j];
+            mv += mm[i * dof + j] * qd[j];
+        }
+        rhs[i] = mv + step * (-h[i] + if i >= 3 { tau[i - 3] } else { 0.0 });
+    }
+    for a in 0..r {
+        for j in 0..dof {
+            kkt[(dof + a, j)] = jac[(a, j)];
+            kkt[(j, dof + a)] = jac[(a, j)];
+        }
+    }
+    let x = kkt.svd(true, true).solve(&rhs, 1e-10).expect("SVD solve");
+    x.rows(0, dof).into_owned()
+}
+
 /// Rows: x, y, θ of every stance body's contact frame.
 pub fn constraint_jacobian(sc: &Scenario, bodies: &[usize], q: &[f64]) -> DMatrix<f64> {
     let m = &sc.model;

@@ -12,7 +12,7 @@
 
 use super::reference::Reference;
 use crate::metrics::step::{drift, Drift};
-use crate::model::constrained::constrained_acceleration;
+use crate::model::constrained::{constrained_acceleration, contact_projected_velocity};
 use nalgebra::{DMatrix, DVector};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,6 +24,10 @@ pub enum Integrator {
     Engine,
     /// As `Engine`, fed [`lag_corrected_torque`].
     EngineLagCorrected,
+    /// As `Engine`, but its contacts at the velocity level as Rapier's are: each step
+    /// brings the stance bodies to rest at the step's start configuration
+    /// (`J(q) v⁺ = 0`), with no position correction.
+    EngineVelocityContact,
 }
 
 /// The stance bodies of the phase at `t`.
@@ -94,6 +98,15 @@ pub fn replay_window(
                 for i in 0..dof {
                     q[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
                     v[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            Integrator::EngineVelocityContact => {
+                let tau = reference.sample(t).tau;
+                let bodies = stance_bodies(reference, t);
+                let vn = contact_projected_velocity(reference.scenario(), &bodies, &q, &v, &tau, h);
+                for i in 0..dof {
+                    v[i] = vn[i];
+                    q[i] += h * v[i];
                 }
             }
             Integrator::Engine | Integrator::EngineLagCorrected => {

@@ -2,6 +2,8 @@
 //! growth rate), windows restarted from the plan (its consistency with physics), each
 //! phase restarted likewise, and the model's linearised instability rate beside them.
 
+use super::feedforward::FeedForward;
+use super::ideal::{replay_window, Integrator};
 use super::reference::Reference;
 use super::replay::{replay, windows, ReplaySettings, Run};
 use super::world::World;
@@ -77,6 +79,23 @@ impl Replays {
                 a.2.max(s.joint),
             )
         })
+    }
+    /// The longest time (s) a body in planned stance carried no force in any window.
+    /// The window whose joints end farthest from the plan, by Rapier and by the ideal
+    /// engine (when it ran): `(window, Rapier's, ideal's)` for each.
+    pub fn worst_joint_windows(&self) -> Option<[(&SegmentSummary, f64, f64); 2]> {
+        let pairs: Vec<(&SegmentSummary, f64, f64)> = self
+            .windows
+            .iter()
+            .filter_map(|s| s.ideal_engine.map(|d| (s, s.joint, d.joint)))
+            .collect();
+        let by = |key: fn(&(&SegmentSummary, f64, f64)) -> f64| {
+            pairs
+                .iter()
+                .copied()
+                .max_by(|a, b| key(a).total_cmp(&key(b)))
+        };
+        Some([by(|p| p.1)?, by(|p| p.2)?])
     }
     /// The longest time (s) a body in planned stance carried no force in any window.
     pub fn longest_unloaded(&self) -> f64 {
@@ -229,6 +248,20 @@ pub fn run_replays(
         .map(|s| s.expect("every phase ran"))
         .collect();
     let seconds = clock.elapsed().as_secs_f64();
+    // After the clock: the yardstick is not part of the replay's speed.
+    let mut segs = segs;
+    if plan.settings.tracking.is_none() && plan.settings.feed_forward == FeedForward::Sampled {
+        for s in &mut segs {
+            s.ideal_engine = Some(replay_window(
+                &mut reference,
+                s.start,
+                s.end,
+                plan.settings.world.dt,
+                Integrator::Engine,
+                |_, _| {},
+            ));
+        }
+    }
     let linearised = starts
         .iter()
         .zip(&durs)

@@ -223,6 +223,18 @@ fn standing_still_holds(world: WorldSettings) {
     let lambda = r.whole.growth.expect("a growth fit").rate;
     let model = r.linearised[0].rate;
     let f = world.contact_frequency;
+    let ideal = r.windows.iter().fold(0.0f64, |a, s| {
+        let d = s
+            .ideal_engine
+            .expect("an open-loop replay of sampled torques has the ideal engine beside it");
+        a.max(d.base_position).max(d.base_angle).max(d.joint)
+    });
+    // Exact statics with exact contacts: the ideal engine has nothing to drift from but
+    // round-off (4e-15 measured), so everything Rapier drifts is Rapier's.
+    assert!(
+        ideal < 1e-10,
+        "the ideal engine drifts {ideal} on exact statics"
+    );
     eprintln!(
         "standing ({} substeps, {f} Hz): segment drift {dp:.2e} m {da:.2e} rad joints {dj:.2e} rad, \
          slip {slip:.2e} m, margin {margin:.3}, λ fit {lambda:.2} vs linearised {model:.2} 1/s, \
@@ -380,7 +392,18 @@ fn replays_on_several_threads_give_the_serial_results_in_order() {
             .into_iter()
             .map(|(a, b)| {
                 let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
-                summarize_segment(&replay(&mut w, &mut r, a, b, &settings, false), None)
+                let mut s =
+                    summarize_segment(&replay(&mut w, &mut r, a, b, &settings, false), None);
+                // And the ideal engine's yardstick of the same window.
+                s.ideal_engine = Some(multicontact::sim::ideal::replay_window(
+                    &mut r,
+                    a,
+                    b,
+                    settings.world.dt,
+                    multicontact::sim::ideal::Integrator::Engine,
+                    |_, _| {},
+                ));
+                s
             })
             .collect();
         assert_eq!(serial.windows, alone);
@@ -545,6 +568,18 @@ fn the_models_own_dynamics_follow_the_plan_and_an_ideal_engine_drifts_first_orde
     );
     // The lag-corrected torque takes out its first-order term (measured 8.0e-5 rad).
     assert!(lag < 0.01 * e1, "lag-corrected {lag:.3e} against {e1:.3e}");
+    // Contacts at the velocity level, as Rapier's, are first order too, with their own
+    // constant (measured 4.3e-2 and 2.2e-2 rad).
+    let (v1, v2) = (
+        end(1e-3, Integrator::EngineVelocityContact),
+        end(5e-4, Integrator::EngineVelocityContact),
+    );
+    eprintln!("velocity-level contacts: {v1:.3e} {v2:.3e}; engine {e1:.3e} {e2:.3e}");
+    let order = (v1 / v2).log2();
+    assert!(
+        (0.8..1.2).contains(&order),
+        "velocity-level contacts: order {order:.2} ({v1:.3e}, {v2:.3e})"
+    );
 }
 
 #[test]
