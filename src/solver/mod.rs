@@ -813,7 +813,9 @@ pub fn solve<N: Nlp>(
                     );
                     (qp2.solve_by(qp_tol, st.deadline), map2)
                 };
+                let soc_clock = Instant::now();
                 let (mut sol2, mut map2) = solve_soc(&soc_forced);
+                let mut soc_solves = 1;
                 for _ in 0..3 {
                     if !matches!(sol2.status, S::Solved | S::AlmostSolved)
                         || missed_rows(
@@ -828,10 +830,15 @@ pub fn solve<N: Nlp>(
                         break;
                     }
                     (sol2, map2) = solve_soc(&soc_forced);
+                    soc_solves += 1;
                 }
+                let soc_ms = soc_clock.elapsed().as_secs_f64() * 1e3;
                 if !matches!(sol2.status, S::Solved | S::AlmostSolved) {
                     if trace() {
-                        eprintln!("  soc qp: {:?}", sol2.status);
+                        eprintln!(
+                            "  soc qp: {:?} ({soc_solves} solves {soc_ms:.0} ms)",
+                            sol2.status
+                        );
                     }
                     break;
                 }
@@ -843,7 +850,7 @@ pub fn solve<N: Nlp>(
                 let (before, after) = (penalty_sum(nlp, &base.gs), penalty_sum(nlp, &t2.gs));
                 if trace() {
                     eprintln!(
-                        "  soc: violation {before:.3e} -> {after:.3e}, cost change {:.3e}",
+                        "  soc: violation {before:.3e} -> {after:.3e}, cost change {:.3e}; {soc_solves} solves {soc_ms:.0} ms",
                         t2.ev.f - cur.ev.f
                     );
                 }
