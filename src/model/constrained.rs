@@ -8,6 +8,49 @@ use super::{Scenario, Workspace};
 use crate::scalar::Taylor;
 use nalgebra::{DMatrix, DVector};
 
+/// What both contact models solve with at `(q, q̇)`: the KKT matrix `[M Jᵀ; J 0]` of
+/// the stance `bodies`, the generalised forces `Sᵀτ − h(q, q̇)`, and `M` (row-major).
+fn stance_system(
+    sc: &Scenario,
+    bodies: &[usize],
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> (DMatrix<f64>, Vec<f64>, Vec<f64>) {
+    let m = &sc.model;
+    let dof = m.dof();
+    let mut ws = Workspace::<f64>::new(m);
+    let mut h = vec![0.0; dof];
+    rnea(m, &mut ws, q, qd, &vec![0.0; dof], &mut h);
+    let mut mm = vec![0.0; dof * dof];
+    mass_matrix(m, &mut ws, q, &mut mm);
+    let jac = constraint_jacobian(sc, bodies, q);
+    let r = jac.nrows();
+    let mut kkt = DMatrix::<f64>::zeros(dof + r, dof + r);
+    for i in 0..dof {
+        for j in 0..dof {
+            kkt[(i, j)] = mm[i * dof + j];
+        }
+    }
+    for a in 0..r {
+        for j in 0..dof {
+            kkt[(dof + a, j)] = jac[(a, j)];
+            kkt[(j, dof + a)] = jac[(a, j)];
+        }
+    }
+    let force = (0..dof)
+        .map(|i| -h[i] + if i >= 3 { tau[i - 3] } else { 0.0 })
+        .collect();
+    (kkt, force, mm)
+}
+
+/// The first `dof` unknowns of `kkt x = rhs`. Redundant constraints (a closed chain's)
+/// make the KKT matrix singular: least squares through the SVD gives the same motion.
+fn solve_stance(kkt: DMatrix<f64>, rhs: DVector<f64>, dof: usize) -> DVector<f64> {
+    let x = kkt.svd(true, true).solve(&rhs, 1e-10).expect("SVD solve");
+    x.rows(0, dof).into_owned()
+}
+
 /// Constrained accelerations: `[M Jᵀ; J 0] [q̈; −λ] = [Sᵀτ − h; −J̇q̇]`, the stance
 /// `bodies` held.
 pub fn constrained_acceleration(
@@ -17,35 +60,14 @@ pub fn constrained_acceleration(
     qd: &[f64],
     tau: &[f64],
 ) -> DVector<f64> {
-    let m = &sc.model;
-    let dof = m.dof();
-    let mut ws = Workspace::<f64>::new(m);
-    let mut h = vec![0.0; dof];
-    rnea(m, &mut ws, q, qd, &vec![0.0; dof], &mut h);
-    let mut mm = vec![0.0; dof * dof];
-    mass_matrix(m, &mut ws, q, &mut mm);
-    let jac = constraint_jacobian(sc, bodies, q);
+    let dof = sc.model.dof();
+    let (kkt, force, _) = stance_system(sc, bodies, q, qd, tau);
     let jdqd = constraint_bias(sc, bodies, q, qd);
-    let r = jac.nrows();
-    let mut kkt = DMatrix::<f64>::zeros(dof + r, dof + r);
-    let mut rhs = DVector::<f64>::zeros(dof + r);
-    for i in 0..dof {
-        for j in 0..dof {
-            kkt[(i, j)] = mm[i * dof + j];
-        }
-        rhs[i] = -h[i] + if i >= 3 { tau[i - 3] } else { 0.0 };
-    }
-    for a in 0..r {
-        for j in 0..dof {
-            kkt[(dof + a, j)] = jac[(a, j)];
-            kkt[(j, dof + a)] = jac[(a, j)];
-        }
-        rhs[dof + a] = -jdqd[a];
-    }
-    // Redundant constraints (a closed chain's) make the KKT matrix singular: least
-    // squares through the SVD gives the same accelerations.
-    let x = kkt.svd(true, true).solve(&rhs, 1e-10).expect("SVD solve");
-    x.rows(0, dof).into_owned()
+    let rhs = DVector::from_iterator(
+        kkt.nrows(),
+        force.into_iter().chain(jdqd.iter().map(|b| -b)),
+    );
+    solve_stance(kkt, rhs, dof)
 }
 
 /// One step of a velocity-level contact (as Rapier's): the velocity `v⁺` after a step
@@ -59,33 +81,15 @@ pub fn contact_projected_velocity(
     tau: &[f64],
     step: f64,
 ) -> DVector<f64> {
-    let m = &sc.model;
-    let dof = m.dof();
-    let mut ws = Workspace::<f64>::new(m);
-    let mut h = vec![0.0; dof];
-    rnea(m, &mut ws, q, qd, &vec![0.0; dof], &mut h);
-    let mut mm = vec![0.0; dof * dof];
-    mass_matrix(m, &mut ws, q, &mut mm);
-    let jac = constraint_jacobian(sc, bodies, q);
-    let r = jac.nrows();
-    let mut kkt = DMatrix::<f64>::zeros(dof + r, dof + r);
-    let mut rhs = DVector::<f64>::zeros(dof + r);
-    for i in 0..dof {
-        let mut mv = 0.0;
-        for j in 0..dof {
-            kkt[(i, j)] = mm[i * dof + j];
-            mv += mm[i * dof + j] * qd[j];
-        }
-        rhs[i] = mv + step * (-h[i] + if i >= 3 { tau[i - 3] } else { 0.0 });
-    }
-    for a in 0..r {
-        for j in 0..dof {
-            kkt[(dof + a, j)] = jac[(a, j)];
-            kkt[(j, dof + a)] = jac[(a, j)];
-        }
-    }
-    let x = kkt.svd(true, true).solve(&rhs, 1e-10).expect("SVD solve");
-    x.rows(0, dof).into_owned()
+    let dof = sc.model.dof();
+    let (kkt, force, mm) = stance_system(sc, bodies, q, qd, tau);
+    let momentum =
+        (0..dof).map(|i| (0..dof).map(|j| mm[i * dof + j] * qd[j]).sum::<f64>() + step * force[i]);
+    let rhs = DVector::from_iterator(
+        kkt.nrows(),
+        momentum.chain(std::iter::repeat(0.0)).take(kkt.nrows()),
+    );
+    solve_stance(kkt, rhs, dof)
 }
 
 /// Rows: x, y, θ of every stance body's contact frame.
