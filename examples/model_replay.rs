@@ -5,9 +5,9 @@
 //! is an ideal time-stepping engine (semi-implicit Euler, the torque sampled at each
 //! step's start, the velocity started half a step back, exact contacts); `lag` that
 //! engine fed the lag-corrected torque; `velocity` that engine with Rapier's kind of
-//! contact (velocity level: each step brings the stance bodies to rest). Against `simulate`'s windows they separate what
-//! the discretisation costs any such engine from what Rapier adds (README, "The
-//! replay", session 24).
+//! contact (velocity level: each step brings the stance bodies to rest). Against
+//! `simulate`'s windows they separate what the discretisation costs any such engine
+//! from what Rapier adds (README, "The replay", sessions 24 and 25).
 use multicontact::problem::Problem;
 use multicontact::sim::ideal::{replay_window, Integrator};
 use multicontact::sim::reference::Reference;

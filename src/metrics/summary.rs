@@ -92,7 +92,8 @@ pub struct SegmentSummary {
     pub contacts: ContactSummary,
     /// The same window replayed by an ideal engine (`sim::ideal`: the model's own
     /// dynamics with exact contacts, fed as Rapier is): what any such engine drifts at
-    /// this step, so that the rest is Rapier's. Windows of open-loop sampled replays only.
+    /// the replay's time step, so that the rest is Rapier's. Windows of open-loop replays
+    /// of the sampled torques from the half-step velocity only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ideal_engine: Option<crate::metrics::step::Drift>,
 }

@@ -80,7 +80,6 @@ impl Replays {
             )
         })
     }
-    /// The longest time (s) a body in planned stance carried no force in any window.
     /// The window whose joints end farthest from the plan, by Rapier and by the ideal
     /// engine (when it ran): `(window, Rapier's, ideal's)` for each.
     pub fn worst_joint_windows(&self) -> Option<[(&SegmentSummary, f64, f64); 2]> {
@@ -239,7 +238,7 @@ pub fn run_replays(
     // every job has its result here.
     let whole_run = whole_run.expect("the whole-motion replay ran");
     let whole = summarize_whole(&whole_run, plan.divergence);
-    let segs: Vec<SegmentSummary> = segs
+    let mut segs: Vec<SegmentSummary> = segs
         .into_iter()
         .map(|s| s.expect("every window ran"))
         .collect();
@@ -249,8 +248,12 @@ pub fn run_replays(
         .collect();
     let seconds = clock.elapsed().as_secs_f64();
     // After the clock: the yardstick is not part of the replay's speed.
-    let mut segs = segs;
-    if plan.settings.tracking.is_none() && plan.settings.feed_forward == FeedForward::Sampled {
+    // Only where Rapier is fed as the ideal engine is: open-loop, the sampled torques,
+    // the velocity started half a step back.
+    let fed_alike = plan.settings.tracking.is_none()
+        && plan.settings.feed_forward == FeedForward::Sampled
+        && plan.settings.half_step_velocity;
+    if fed_alike {
         for s in &mut segs {
             s.ideal_engine = Some(replay_window(
                 &mut reference,
