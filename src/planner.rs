@@ -37,24 +37,64 @@ pub fn plan(
     progress: impl FnMut(&Iteration) -> bool,
 ) -> crate::error::Result<PlanResult> {
     let problem = Problem::new(sc)?;
-    let x0 = match warm {
-        None => problem.initial_guess(init),
-        Some(path) => {
-            let (pf, _) = crate::log::read::load_plan(path)?;
-            let n = problem.n_params();
-            if pf.parameters.len() != n {
-                return Err(crate::error::Error::input(
-                    &path.display().to_string(),
-                    "parameters",
-                    format!(
-                        "has {} values, but this scenario with these planner settings has {n} \
-                         parameters (same phases, degree and continuity needed)",
-                        pf.parameters.len()
-                    ),
-                ));
-            }
-            pf.parameters
+    let warm = warm
+        .map(|path| WarmStart::load(&problem, path))
+        .transpose()?;
+    plan_problem(problem, init, warm, deadline, progress)
+}
+
+/// A saved plan's parameters to start a solve from, checked against the problem.
+pub struct WarmStart {
+    /// The file they came from, as given.
+    pub file: String,
+    pub parameters: Vec<f64>,
+}
+
+impl WarmStart {
+    /// The parameters of the log or plan file at `path`, which must fit `problem`
+    /// (the same phases, degree and continuity).
+    pub fn load(problem: &Problem, path: &std::path::Path) -> crate::error::Result<WarmStart> {
+        let (pf, _) = crate::log::read::load_plan(path)?;
+        Self::of(problem, path, pf)
+    }
+
+    /// As [`WarmStart::load`], from a plan already read from `path`.
+    pub fn of(
+        problem: &Problem,
+        path: &std::path::Path,
+        pf: PlanFile,
+    ) -> crate::error::Result<WarmStart> {
+        let file = path.display().to_string();
+        let n = problem.n_params();
+        if pf.parameters.len() != n {
+            return Err(crate::error::Error::input(
+                &file,
+                "parameters",
+                format!(
+                    "has {} values, but this scenario with these planner settings has {n} \
+                     parameters (same phases, degree and continuity needed)",
+                    pf.parameters.len()
+                ),
+            ));
         }
+        Ok(WarmStart {
+            file,
+            parameters: pf.parameters,
+        })
+    }
+}
+
+/// Plans an already built problem from `init` or, when given, a warm start.
+pub fn plan_problem(
+    problem: Problem,
+    init: Init,
+    warm: Option<WarmStart>,
+    deadline: Option<std::time::Instant>,
+    progress: impl FnMut(&Iteration) -> bool,
+) -> crate::error::Result<PlanResult> {
+    let (x0, warm_start) = match warm {
+        None => (problem.initial_guess(init), None),
+        Some(w) => (w.parameters, Some(w.file)),
     };
     let settings = Settings {
         max_iterations: problem.sc.planner.max_iterations,
@@ -79,7 +119,7 @@ pub fn plan(
     Ok(PlanResult {
         problem,
         init,
-        warm_start: warm.map(|p| p.display().to_string()),
+        warm_start,
         solve,
         verification,
     })

@@ -10,7 +10,8 @@ use crate::log::writer::Log;
 use crate::metrics::thresholds::{judge, Judgement, Metric, Thresholds};
 use crate::model::scenario::PlannerFile;
 use crate::model::Scenario;
-use crate::planner::plan;
+use crate::planner::{plan, plan_problem, WarmStart};
+use crate::problem::Problem;
 use crate::sim::replays::run_replays;
 use crate::solver::{Iteration, Status};
 use serde_json::{json, Value};
@@ -64,13 +65,14 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             Some(&overrides),
         )?);
     }
+    let mut starts = warm_starts(&args.warm_start, &scenarios)?;
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Error::Usage(format!("{}: cannot create: {e}", args.output.display())))?;
     let quiet = args.out.quiet;
     let tty = !quiet && std::io::stderr().is_terminal();
     let mut outcomes = Vec::new();
     let mut results = Vec::new();
-    for sc in scenarios {
+    for (k, sc) in scenarios.into_iter().enumerate() {
         let name = sc.name.clone();
         let clock = std::time::Instant::now();
         let log_path = args.output.join(format!("{name}.mcap"));
@@ -85,7 +87,10 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             !super::interrupted()
         };
         crate::model::reach::warn_of_barred_swings(&sc);
-        let result = plan(sc, args.init, None, None, show)?;
+        let result = match starts[k].take() {
+            Some((problem, warm)) => plan_problem(problem, args.init, Some(warm), None, show)?,
+            None => plan(sc, args.init, None, None, show)?,
+        };
         if tty {
             eprintln!();
         }
@@ -103,10 +108,14 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             .collect();
         if !quiet {
             println!(
-                "{name}: plan {} after {} iterations ({:.1} s)",
+                "{name}: plan {} after {} iterations ({:.1} s){}",
                 result.status().name(),
                 result.solve.iterations,
                 result.solve.seconds,
+                result
+                    .warm_start
+                    .as_ref()
+                    .map_or(String::new(), |w| format!(", warm-started from {w}")),
             );
             print_report(&name, &r, Some(&judged), &replay_plan.settings);
         }
@@ -186,6 +195,43 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
         write_junit(path, &outcomes)?;
     }
     Ok(if pass { 0 } else { 1 })
+}
+
+/// Each warm start's problem and parameters, at the index of the scenario its plan was
+/// planned for (by name). Checked before any planning, so that a wrong file fails at
+/// once rather than after an earlier scenario's half hour.
+fn warm_starts(
+    files: &[std::path::PathBuf],
+    scenarios: &[Scenario],
+) -> Result<Vec<Option<(Problem, WarmStart)>>, Error> {
+    let mut starts: Vec<Option<(Problem, WarmStart)>> = scenarios.iter().map(|_| None).collect();
+    for path in files {
+        let (pf, planned) = crate::log::read::load_plan(path)?;
+        let file = path.display().to_string();
+        let Some(k) = scenarios.iter().position(|sc| sc.name == planned.name) else {
+            let names: Vec<&str> = scenarios.iter().map(|sc| sc.name.as_str()).collect();
+            return Err(Error::input(
+                &file,
+                "scenario",
+                format!(
+                    "is '{}', not one of the scenarios to validate ({})",
+                    planned.name,
+                    names.join(", ")
+                ),
+            ));
+        };
+        if starts[k].is_some() {
+            return Err(Error::input(
+                &file,
+                "scenario",
+                format!("'{}' already has a warm start", planned.name),
+            ));
+        }
+        let problem = Problem::new(scenarios[k].clone())?;
+        let warm = WarmStart::of(&problem, path, pf)?;
+        starts[k] = Some((problem, warm));
+    }
+    Ok(starts)
 }
 
 fn xml_escape(s: &str) -> String {

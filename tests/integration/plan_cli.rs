@@ -410,3 +410,84 @@ fn findings_follow_the_numbers() {
         "case 3 above case 2: {costs}"
     );
 }
+
+#[test]
+fn validate_warm_starts_a_scenario_from_its_saved_plan_and_checks_warm_starts_first() {
+    let dir = temp_dir("validate_warm");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let fx = fixture.to_str().unwrap();
+    let thresholds = repo().join("validation/thresholds.toml");
+    let validate = |out: &str, extra: &[&str]| {
+        let out = dir.join(out);
+        let mut args = vec!["validate", fx, "-o", out.to_str().unwrap(), "--json", "-"];
+        args.extend(["--thresholds", thresholds.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = run(&args, &dir);
+        (code, stdout, err, out)
+    };
+    let (code, stdout, err, cold_dir) = validate("cold", &["--quiet"]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let cold: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let cold_log = cold_dir.join("balance.mcap");
+    // From the log of that run: the same plan after far fewer iterations, said so in the
+    // report and in the JSON.
+    let (code, stdout, err, _) = validate("warm", &["--warm-start", cold_log.to_str().unwrap()]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let (report, json) = stdout.split_at(stdout.find("\n{").expect("JSON after the report"));
+    assert!(
+        report.contains("balance: plan converged after ")
+            && report.contains(&format!("warm-started from {}", cold_log.display())),
+        "{report}"
+    );
+    let warm: serde_json::Value = serde_json::from_str(json).unwrap();
+    let (c, w) = (&cold["scenarios"][0]["plan"], &warm["scenarios"][0]["plan"]);
+    assert_eq!(w["status"], "converged");
+    assert_eq!(w["warm_start"], cold_log.to_str().unwrap());
+    assert!(c.get("warm_start").is_none(), "{c}");
+    let (ci, wi) = (
+        c["iterations"].as_u64().unwrap(),
+        w["iterations"].as_u64().unwrap(),
+    );
+    assert!(wi * 2 <= ci, "warm {wi} iterations, cold {ci}");
+    let (cc, wc) = (c["cost"].as_f64().unwrap(), w["cost"].as_f64().unwrap());
+    assert!((wc - cc).abs() <= 1e-6 * cc, "cost {wc} against {cc}");
+
+    // Wrong warm starts fail with exit 2 before any planning: no log is written.
+    let walk_plan = repo().join("validation/plans/walk.plan.json");
+    let bad = [
+        (
+            vec![walk_plan.clone()],
+            "scenario: is 'walk', not one of the scenarios to validate (balance)",
+        ),
+        (
+            vec![cold_log.clone(), cold_log.clone()],
+            "scenario: 'balance' already has a warm start",
+        ),
+        (vec![fixture.clone()], "not a multicontact plan file"),
+    ];
+    // A balance plan one parameter short.
+    let plan_file = dir.join("short.plan.json");
+    let (code, _, err) = run(&["plan", fx, "-o", plan_file.to_str().unwrap(), "-q"], &dir);
+    assert_eq!(code, 0, "stderr: {err}");
+    let mut short: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan_file).unwrap()).unwrap();
+    short["parameters"].as_array_mut().unwrap().pop();
+    std::fs::write(&plan_file, short.to_string()).unwrap();
+    let mut bad = bad.to_vec();
+    bad.push((vec![plan_file.clone()], "parameters: has "));
+    for (k, (files, message)) in bad.iter().enumerate() {
+        let out = format!("bad{k}");
+        let mut extra = vec!["--quiet"];
+        for f in files {
+            extra.extend(["--warm-start", f.to_str().unwrap()]);
+        }
+        let (code, _, err, out) = validate(&out, &extra);
+        assert_eq!(code, 2, "{files:?}: stderr {err}");
+        assert!(err.contains(message), "{files:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(
+            !out.join("balance.mcap").exists(),
+            "{files:?} planned anyway"
+        );
+    }
+}
