@@ -421,7 +421,10 @@ pub fn solve<N: Nlp>(
         let t_solve = Instant::now();
         let mut sol = qp.solve_by(qp_tol, st.deadline);
         let mut solves = 1;
-        while solves < 4 && matches!(sol.status, S::Solved | S::AlmostSolved) && !late() {
+        // Unscreened, a QP is re-solved at most three times (rows beyond the reach);
+        // screened, until the screen holds or is dropped, and then once unscreened.
+        let mut max_solves = if screened { MAX_SCREENED_SOLVES + 1 } else { 4 };
+        while solves < max_solves && matches!(sol.status, S::Solved | S::AlmostSolved) && !late() {
             let d = &sol.x[..n];
             let mut missed = missed_rows(&cur, &map, d, &scale, &eq, &mut forced);
             if screened {
@@ -437,16 +440,15 @@ pub fn solve<N: Nlp>(
             if missed == 0 {
                 break;
             }
-            // A third miss means the step reaches far beyond the screen (cartwheel's
-            // first QPs, 1e4 from feasible, missed 3 443, 1 164, 199, 38 and 1 rows in
-            // turn: 22 s for one step): the screen is dropped for this QP and paused,
-            // leaving the rows by reach as before the screen. Fewer misses are
-            // re-solved screened: on a cold walk a screened solve took 1.2 s and an
-            // unscreened one 13 s, and dropping the screen at the second miss left 87
-            // of the first 136 QPs unscreened.
-            if screened && solves >= MAX_SCREENED_SOLVES {
+            // A screen that keeps missing many rows is dropped for this QP and paused,
+            // leaving the rows by reach as before the screen (see `drops_screen`).
+            // Fewer misses are re-solved screened: on a cold walk a screened solve took
+            // 1.2 s and an unscreened one 13 s, and dropping the screen at the second
+            // miss left 87 of the first 136 QPs unscreened.
+            if screened && drops_screen(solves, missed) {
                 screened = false;
                 screen_paused_until = it.saturating_add(SCREEN_PAUSE);
+                max_solves = solves + 1;
             }
             if trace() {
                 eprintln!(
@@ -791,7 +793,13 @@ pub fn solve<N: Nlp>(
                 // was a QP of the step's size, and walk spent more time on its 379
                 // corrections than on its 250 steps.
                 let mut soc_forced = forced.clone();
-                let solve_soc = |soc_forced: &[bool]| {
+                // The re-optimising correction is a step QP at the shifted point, with
+                // the step's reach: screened like it (unscreened, walk's were QPs of
+                // 17 000 rows at up to 6 s each, session 26).
+                let mut soc_screen = Screen {
+                    bounds: screen.bounds.clone(),
+                };
+                let solve_soc = |soc_forced: &[bool], soc_screen: &Screen| {
                     let (qp2, map2) = build_qp(
                         nlp,
                         &proj_point,
@@ -808,28 +816,35 @@ pub fn solve<N: Nlp>(
                             SOC_REACH.min(reach)
                         },
                         soc_forced,
-                        None,
+                        (reoptimise && screened).then_some(soc_screen),
                         tolerated,
                     );
                     (qp2.solve_by(qp_tol, st.deadline), map2)
                 };
                 let soc_clock = Instant::now();
-                let (mut sol2, mut map2) = solve_soc(&soc_forced);
+                let (mut sol2, mut map2) = solve_soc(&soc_forced, &soc_screen);
                 let mut soc_solves = 1;
                 for _ in 0..3 {
-                    if !matches!(sol2.status, S::Solved | S::AlmostSolved)
-                        || missed_rows(
-                            &proj_point,
-                            &map2,
-                            &sol2.x[..n],
-                            &scale,
-                            &eq,
-                            &mut soc_forced,
-                        ) == 0
-                    {
+                    if !matches!(sol2.status, S::Solved | S::AlmostSolved) {
                         break;
                     }
-                    (sol2, map2) = solve_soc(&soc_forced);
+                    let d2 = &sol2.x[..n];
+                    let mut missed =
+                        missed_rows(&proj_point, &map2, d2, &scale, &eq, &mut soc_forced);
+                    if reoptimise && screened {
+                        missed += missed_bounds(
+                            &proj_point,
+                            &map2,
+                            d2,
+                            (&lo, &hi),
+                            |i| radius * nlp.variable_scale(i),
+                            &mut soc_screen,
+                        );
+                    }
+                    if missed == 0 {
+                        break;
+                    }
+                    (sol2, map2) = solve_soc(&soc_forced, &soc_screen);
                     soc_solves += 1;
                 }
                 let soc_ms = soc_clock.elapsed().as_secs_f64() * 1e3;

@@ -11,11 +11,28 @@ use super::*;
 /// with the violated rows put back gave the full QP's solution.
 pub(super) const SCREEN: f64 = 1e-2;
 
-/// Screened solves of one step QP before the screen is dropped for it, and the
-/// iterations it then stays off.
-pub(super) const MAX_SCREENED_SOLVES: usize = 3;
+/// Screened solves of one step QP at most before the screen is dropped for it (see
+/// [`drops_screen`]), and the iterations it then stays off.
+pub(super) const MAX_SCREENED_SOLVES: usize = 6;
 
 pub(super) const SCREEN_PAUSE: usize = 10;
+
+/// From the third screened solve on, a miss of more rows and bounds than this drops the
+/// screen (see [`drops_screen`]).
+pub(super) const MANY_MISSED: usize = 100;
+
+/// Whether a step QP's screen is dropped after its `solves`-th screened solve missed
+/// `missed` rows and bounds. A screen that keeps missing hundreds (cartwheel's first
+/// QPs, 1e4 from feasible, missed 3 443, 1 164, 199, 38 and 1 rows in turn: 22 s for
+/// one step; walk's first, 3 009, 679 and 940) reaches far beyond what it holds, and
+/// the unscreened QP is solved at once. One that misses a few rows per solve converges
+/// screened: until session 26 three misses of any size dropped it, and on walk
+/// (session 25's `validate`) a third solve missing 1 row (17, 1, 1 at iteration 95)
+/// left 10 unscreened QPs of 17 000 rows at 5-35 s each against 1-3 s screened; 122
+/// of its 361 step QPs were unscreened and took 1 100 of the 1 463 s of QP solves.
+pub(super) fn drops_screen(solves: usize, missed: usize) -> bool {
+    solves >= MAX_SCREENED_SOLVES || (solves >= 3 && missed > MANY_MISSED)
+}
 
 /// Iterations for which a row or bound that a step violated from outside the screen
 /// starts in the next step QPs.

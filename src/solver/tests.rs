@@ -1234,3 +1234,16 @@ fn kept_curvature_still_converges_to_the_same_point() {
         nlp.1.get()
     );
 }
+
+#[test]
+fn a_screen_that_misses_few_rows_is_kept_and_one_that_misses_many_dropped() {
+    use super::screen::{drops_screen, MANY_MISSED, MAX_SCREENED_SOLVES};
+    // Walk's iteration 95 of session 25 (17, 1, 1 rows missed): kept through the third.
+    assert!(!drops_screen(1, 17) && !drops_screen(2, 1) && !drops_screen(3, 1));
+    // Walk's first QP (3 009, 679, 940) and cartwheel's (3 443, 1 164, 199): dropped at
+    // the third, not before.
+    assert!(!drops_screen(1, 3009) && !drops_screen(2, 679) && drops_screen(3, 940));
+    assert!(drops_screen(3, 199) && !drops_screen(3, MANY_MISSED));
+    // However few it misses, the screen goes after its last screened solve.
+    assert!(!drops_screen(MAX_SCREENED_SOLVES - 1, 1) && drops_screen(MAX_SCREENED_SOLVES, 1));
+}
