@@ -338,8 +338,8 @@ pub struct ValidateArgs {
     /// Start the solve of the scenario a saved plan was planned for (matched by the
     /// scenario's name) from that plan instead of --init: a log of `plan` or `validate`
     /// (an earlier run's `-o` directory holds one per scenario) or a plan file. From its
-    /// own converged plan walk re-plans in about 15 s instead of 20-50 minutes; the plan
-    /// is still solved to convergence under the current code. Repeat for several
+    /// own converged plan walk re-plans in about 20 s against 10-15 minutes cold; the
+    /// plan is still solved to convergence under the current code. Repeat for several
     /// scenarios
     #[arg(long, value_name = "LOG|PLAN.json")]
     pub warm_start: Vec<PathBuf>,
