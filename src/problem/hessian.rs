@@ -124,9 +124,15 @@ impl Problem {
                     debug_assert_eq!(cb.locals, block.locals);
                     self.add_difference_hessian(cb, x, &|_, r| 2.0 * cw * r, &mut buf, &mut h);
                 }
+                // Within a chunk both triangles were differenced: their mean. Across
+                // chunks only the lower one (see `add_difference_hessian`).
                 for i in 0..n {
                     for j in 0..i {
-                        let s = 0.5 * (h[i * n + j] + h[j * n + i]);
+                        let s = if i / DIRS == j / DIRS {
+                            0.5 * (h[i * n + j] + h[j * n + i])
+                        } else {
+                            h[i * n + j]
+                        };
                         h[i * n + j] = s;
                         h[j * n + i] = s;
                     }
@@ -139,7 +145,11 @@ impl Problem {
 
     /// Adds to `h` (row-major over `block.locals`) the forward-difference Jacobian of
     /// `Σ_r coef(r, g_r) ∇g_r` over the block's rows (`r` counted within the block),
-    /// the gradient of `Σ w_r g_r` for `coef = w_r` and of `cw Σ g_r²` for `2 cw g_r`.
+    /// the gradient of `Σ w_r g_r` for `coef = w_r` and of `cw Σ g_r²` for `2 cw g_r`:
+    /// its lower triangle by chunks of [`DIRS`] locals (rows from the column's own chunk
+    /// on, the rest left as it was). A gradient is one dual pass per chunk, and the
+    /// Hessian is symmetric, so column j needs only the chunks from j's: on walk's
+    /// blocks of 49 locals (chunks of 16, 16, 16 and 1) 145 passes instead of 196.
     fn add_difference_hessian<const NS: usize>(
         &self,
         block: &Block,
@@ -149,27 +159,30 @@ impl Problem {
         h: &mut [f64],
     ) {
         let n = block.locals.len();
-        let g0 = self.weighted_gradient(block, coef, buf);
+        let g0 = self.weighted_gradient(block, coef, buf, 0);
         for (j, &v) in block.locals.iter().enumerate() {
+            let first = j / DIRS * DIRS;
             let step = RELATIVE_STEP * (1.0 + x[v].abs());
             buf.xp[v] = x[v] + step;
-            let gj = self.weighted_gradient(block, coef, buf);
+            let gj = self.weighted_gradient(block, coef, buf, j / DIRS);
             buf.xp[v] = x[v];
-            for i in 0..n {
+            for i in first..n {
                 h[i * n + j] += (gj[i] - g0[i]) / step;
             }
         }
     }
 
-    /// `Σ_r coef(r, g_r) ∇g_r` over the block's locals, at `buf.xp`.
+    /// `Σ_r coef(r, g_r) ∇g_r` over the block's locals, at `buf.xp`: its entries from
+    /// chunk `from` of [`DIRS`] locals on (the others 0).
     fn weighted_gradient<const NS: usize>(
         &self,
         block: &Block,
         coef: &dyn Fn(usize, f64) -> f64,
         buf: &mut Buffers<NS>,
+        from: usize,
     ) -> Vec<f64> {
         let mut g = vec![0.0; block.locals.len()];
-        for (ci, chunk) in block.locals.chunks(DIRS).enumerate() {
+        for (ci, chunk) in block.locals.chunks(DIRS).enumerate().skip(from) {
             for (d, &v) in chunk.iter().enumerate() {
                 buf.slot[v] = d as u16;
             }
