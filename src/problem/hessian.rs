@@ -149,7 +149,8 @@ impl Problem {
     /// its lower triangle by chunks of [`DIRS`] locals (rows from the column's own chunk
     /// on, the rest left as it was). A gradient is one dual pass per chunk, and the
     /// Hessian is symmetric, so column j needs only the chunks from j's: on walk's
-    /// blocks of 49 locals (chunks of 16, 16, 16 and 1) 145 passes instead of 196.
+    /// blocks of 49 locals (chunks of 16, 16, 16 and 1) 149 passes instead of 200, the
+    /// 4 at `x` included.
     fn add_difference_hessian<const NS: usize>(
         &self,
         block: &Block,

@@ -28,8 +28,8 @@ pub(super) const MANY_MISSED: usize = 100;
 /// the unscreened QP is solved at once. One that misses a few rows per solve converges
 /// screened: until session 26 three misses of any size dropped it, and on walk
 /// (session 25's `validate`) a third solve missing 1 row (17, 1, 1 at iteration 95)
-/// left 10 unscreened QPs of 17 000 rows at 5-35 s each against 1-3 s screened; 122
-/// of its 361 step QPs were unscreened and took 1 100 of the 1 463 s of QP solves.
+/// left 10 unscreened QPs of 17 000 rows at 5-35 s each against 1-3 s screened; the 140
+/// of its 361 step QPs with more than 9 000 rows took 1 172 of its 1 463 s of QP solves.
 pub(super) fn drops_screen(solves: usize, missed: usize) -> bool {
     solves >= MAX_SCREENED_SOLVES || (solves >= 3 && missed > MANY_MISSED)
 }
