@@ -6,7 +6,8 @@
 
 For every scenario in the results, what `validate` reports as failed must be exactly
 the scenario's `failed` list in the known-failures file (a scenario not listed there
-must pass). Prints one line per scenario.
+must pass), and every listed scenario must be in the results. Prints one line per
+scenario.
 
 Exit codes: 0 every scenario as expected; 1 one is not (a new failure, or a listed one
 that now passes); 2 bad input (unreadable or malformed files).
@@ -71,6 +72,12 @@ def compare(results: list[dict], known: dict[str, list[str]]) -> list[tuple[str,
             if fixed:
                 parts.append(f"listed as failing but passing now: {', '.join(fixed)}")
             rows.append((name, False, "; ".join(parts)))
+    # A listed scenario missing from the results (not run, or a run cut short) must not
+    # pass silently.
+    seen = {s["scenario"] for s in results}
+    for name in known:
+        if name not in seen:
+            rows.append((name, False, "listed in the known failures but not in the results"))
     return rows
 
 

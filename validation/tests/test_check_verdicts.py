@@ -69,3 +69,9 @@ def test_bad_inputs_exit_2(tmp_path: Path):
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert "not a `multicontact validate --json` result" in r.stderr
+
+
+def test_a_listed_scenario_missing_from_the_results_fails(tmp_path: Path):
+    r = run(tmp_path, ["segment_joint_drift"], KNOWN + '[climb]\nfailed = ["plan (iteration_limit)"]\n')
+    assert r.returncode == 1
+    assert "climb: UNEXPECTED: listed in the known failures but not in the results" in r.stdout
