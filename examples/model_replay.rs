@@ -23,6 +23,7 @@ fn main() {
         "engine" => Integrator::Engine,
         "lag" => Integrator::EngineLagCorrected,
         "velocity" => Integrator::EngineVelocityContact,
+        "targeted" => Integrator::EngineVelocityContactTargeted,
         other => panic!("unknown integrator {other}: rk4, engine, lag or velocity"),
     };
     let (pf, sc) = multicontact::log::read::load_plan(std::path::Path::new(path)).expect("plan");

@@ -81,13 +81,29 @@ pub fn contact_projected_velocity(
     tau: &[f64],
     step: f64,
 ) -> DVector<f64> {
+    contact_projected_velocity_to(sc, bodies, q, qd, tau, step, &[])
+}
+
+/// As [`contact_projected_velocity`], the stance frames brought to the velocities
+/// `target` (x, y, θ per body; empty: rest) instead of to rest.
+pub fn contact_projected_velocity_to(
+    sc: &Scenario,
+    bodies: &[usize],
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    step: f64,
+    target: &[f64],
+) -> DVector<f64> {
     let dof = sc.model.dof();
     let (kkt, force, mm) = stance_system(sc, bodies, q, qd, tau);
     let momentum =
         (0..dof).map(|i| (0..dof).map(|j| mm[i * dof + j] * qd[j]).sum::<f64>() + step * force[i]);
     let rhs = DVector::from_iterator(
         kkt.nrows(),
-        momentum.chain(std::iter::repeat(0.0)).take(kkt.nrows()),
+        momentum
+            .chain(target.iter().copied().chain(std::iter::repeat(0.0)))
+            .take(kkt.nrows()),
     );
     solve_stance(kkt, rhs, dof)
 }

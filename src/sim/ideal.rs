@@ -9,10 +9,16 @@
 //!   as `simulate` feeds Rapier, but with exact contacts. What it drifts, any such
 //!   engine drifts; what Rapier drifts beyond it is Rapier's.
 //! - [`Integrator::EngineLagCorrected`] is that engine fed [`lag_corrected_torque`].
+//! - [`Integrator::EngineVelocityContact`] has contacts at the velocity level, as
+//!   Rapier's, and [`Integrator::EngineVelocityContactTargeted`] the same contacts
+//!   aimed at the velocity the plan's stance frames have through the step's start
+//!   Jacobian: what a velocity-level contact costs, and what removes it.
 
 use super::reference::Reference;
 use crate::metrics::step::{drift, Drift};
-use crate::model::constrained::{constrained_acceleration, contact_projected_velocity};
+use crate::model::constrained::{
+    constrained_acceleration, constraint_jacobian, contact_projected_velocity_to,
+};
 use nalgebra::{DMatrix, DVector};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,6 +34,10 @@ pub enum Integrator {
     /// brings the stance bodies to rest at the step's start configuration
     /// (`J(q) v⁺ = 0`), with no position correction.
     EngineVelocityContact,
+    /// As `EngineVelocityContact`, each step bringing the stance frames to the velocity
+    /// the plan gives them at the step's middle through the Jacobian at its start,
+    /// `J(q_k) q̇(t_k + h/2)`, instead of to rest.
+    EngineVelocityContactTargeted,
 }
 
 /// The stance bodies of the phase at `t`.
@@ -100,10 +110,29 @@ pub fn replay_window(
                     v[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
                 }
             }
-            Integrator::EngineVelocityContact => {
+            Integrator::EngineVelocityContact | Integrator::EngineVelocityContactTargeted => {
                 let tau = reference.sample(t).tau;
                 let bodies = stance_bodies(reference, t);
-                let vn = contact_projected_velocity(reference.scenario(), &bodies, &q, &v, &tau, h);
+                let target = if integrator == Integrator::EngineVelocityContactTargeted {
+                    let mid = reference.sample(t + 0.5 * h);
+                    let start = reference.sample(t).q;
+                    let jac = constraint_jacobian(reference.scenario(), &bodies, &start);
+                    (jac * DVector::from_column_slice(&mid.qd))
+                        .iter()
+                        .copied()
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let vn = contact_projected_velocity_to(
+                    reference.scenario(),
+                    &bodies,
+                    &q,
+                    &v,
+                    &tau,
+                    h,
+                    &target,
+                );
                 for i in 0..dof {
                     v[i] = vn[i];
                     q[i] += h * v[i];

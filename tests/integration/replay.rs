@@ -580,6 +580,17 @@ fn the_models_own_dynamics_follow_the_plan_and_an_ideal_engine_drifts_first_orde
         (0.8..1.2).contains(&order),
         "velocity-level contacts: order {order:.2} ({v1:.3e}, {v2:.3e})"
     );
+    // Most of their error is the rest they impose at the step's start configuration,
+    // `J(q_k) v⁺ = 0`, where the plan's velocity at the step's middle has
+    // `J(q_k) q̇(t_k + h/2) = −h/2 J̇q̇ + O(h²)`: aimed at that instead, they drift 14×
+    // less here (measured 3.1e-3 against 4.3e-2 rad; on walk's two worst windows 1.1
+    // and 0.9 mrad against 45 and 77).
+    let targeted = end(1e-3, Integrator::EngineVelocityContactTargeted);
+    eprintln!("targeted velocity-level contacts: {targeted:.3e}");
+    assert!(
+        targeted < 0.1 * v1,
+        "targeted {targeted:.3e} against {v1:.3e}"
+    );
 }
 
 #[test]
