@@ -1,13 +1,14 @@
-//! `cargo run --release --example model_replay -- PLAN T0 T1 [H] [rk4|engine|lag|velocity]`:
+//! `cargo run --release --example model_replay -- PLAN T0 T1 [H] [rk4|engine|lag|velocity|targeted]`:
 //! the plan's window `[T0, T1]` replayed by the model's own constrained dynamics instead
 //! of Rapier (`multicontact::sim::ideal`), printing the drift from the plan every 10 ms.
 //! `rk4` (the default) measures the plan's consistency with its own dynamics; `engine`
 //! is an ideal time-stepping engine (semi-implicit Euler, the torque sampled at each
 //! step's start, the velocity started half a step back, exact contacts); `lag` that
 //! engine fed the lag-corrected torque; `velocity` that engine with Rapier's kind of
-//! contact (velocity level: each step brings the stance bodies to rest). Against
+//! contact (velocity level: each step brings the stance bodies to rest); `targeted` that
+//! contact aimed at the plan's `J(q_k) q̇(t_k + h/2)` instead of rest. Against
 //! `simulate`'s windows they separate what the discretisation costs any such engine
-//! from what Rapier adds (README, "The replay", sessions 24 and 25).
+//! from what Rapier adds (README, "The replay", sessions 24, 25 and 27).
 use multicontact::problem::Problem;
 use multicontact::sim::ideal::{replay_window, Integrator};
 use multicontact::sim::reference::Reference;
