@@ -71,22 +71,10 @@ pub fn constrained_acceleration(
 }
 
 /// One step of a velocity-level contact (as Rapier's): the velocity `v⁺` after a step
-/// `h` from `(q, v)`, with `[M Jᵀ; J 0] [v⁺; −λ] = [M v + h (Sᵀτ − h(q, v)); 0]`, the
-/// stance `bodies` brought to rest at `q` rather than held at zero acceleration.
+/// `h` from `(q, v)`, with `[M Jᵀ; J 0] [v⁺; −λ] = [M v + h (Sᵀτ − h(q, v)); target]`,
+/// the stance `bodies` brought to the frame velocities `target` (x, y, θ per body;
+/// empty: rest) at `q` rather than held at zero acceleration.
 pub fn contact_projected_velocity(
-    sc: &Scenario,
-    bodies: &[usize],
-    q: &[f64],
-    qd: &[f64],
-    tau: &[f64],
-    step: f64,
-) -> DVector<f64> {
-    contact_projected_velocity_to(sc, bodies, q, qd, tau, step, &[])
-}
-
-/// As [`contact_projected_velocity`], the stance frames brought to the velocities
-/// `target` (x, y, θ per body; empty: rest) instead of to rest.
-pub fn contact_projected_velocity_to(
     sc: &Scenario,
     bodies: &[usize],
     q: &[f64],

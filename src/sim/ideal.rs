@@ -17,7 +17,7 @@
 use super::reference::Reference;
 use crate::metrics::step::{drift, Drift};
 use crate::model::constrained::{
-    constrained_acceleration, constraint_jacobian, contact_projected_velocity_to,
+    constrained_acceleration, constraint_jacobian, contact_projected_velocity,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -124,7 +124,7 @@ pub fn replay_window(
                 } else {
                     Vec::new()
                 };
-                let vn = contact_projected_velocity_to(
+                let vn = contact_projected_velocity(
                     reference.scenario(),
                     &bodies,
                     &q,
