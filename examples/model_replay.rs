@@ -25,7 +25,7 @@ fn main() {
         "lag" => Integrator::EngineLagCorrected,
         "velocity" => Integrator::EngineVelocityContact,
         "targeted" => Integrator::EngineVelocityContactTargeted,
-        other => panic!("unknown integrator {other}: rk4, engine, lag or velocity"),
+        other => panic!("unknown integrator {other}: rk4, engine, lag, velocity or targeted"),
     };
     let (pf, sc) = multicontact::log::read::load_plan(std::path::Path::new(path)).expect("plan");
     let problem = Problem::new(sc).expect("problem");

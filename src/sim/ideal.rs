@@ -111,12 +111,11 @@ pub fn replay_window(
                 }
             }
             Integrator::EngineVelocityContact | Integrator::EngineVelocityContactTargeted => {
-                let tau = reference.sample(t).tau;
+                let now = reference.sample(t);
                 let bodies = stance_bodies(reference, t);
                 let target = if integrator == Integrator::EngineVelocityContactTargeted {
                     let mid = reference.sample(t + 0.5 * h);
-                    let start = reference.sample(t).q;
-                    let jac = constraint_jacobian(reference.scenario(), &bodies, &start);
+                    let jac = constraint_jacobian(reference.scenario(), &bodies, &now.q);
                     (jac * DVector::from_column_slice(&mid.qd))
                         .iter()
                         .copied()
@@ -129,7 +128,7 @@ pub fn replay_window(
                     &bodies,
                     &q,
                     &v,
-                    &tau,
+                    &now.tau,
                     h,
                     &target,
                 );
