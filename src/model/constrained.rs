@@ -121,7 +121,7 @@ pub fn constraint_jacobian(sc: &Scenario, bodies: &[usize], q: &[f64]) -> DMatri
 
 /// `J̇q̇`: the frames' acceleration when `q̈ = 0`, from a second-order Taylor expansion
 /// along `q + q̇ t`.
-fn constraint_bias(sc: &Scenario, bodies: &[usize], q: &[f64], qd: &[f64]) -> Vec<f64> {
+pub fn constraint_bias(sc: &Scenario, bodies: &[usize], q: &[f64], qd: &[f64]) -> Vec<f64> {
     let m = &sc.model;
     let mut ws = Workspace::<Taylor<f64, 3>>::new(m);
     let qt: Vec<Taylor<f64, 3>> = q
