@@ -3,9 +3,10 @@
 //! 0.2 s window and every phase, restarted from the plan. The plan is the posture
 //! initial guess (replay speed does not depend on whether the plan converged; the
 //! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
-//! defaults (one substep, 1 kHz contacts, 16 Gauss-Seidel sweeps, friction in the bias
-//! pass), at session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of
-//! those (1 sweep, no bias friction), which the replay used until session 14. At the
+//! defaults (one substep, rigid contacts, 64 Gauss-Seidel sweeps started from the plan's
+//! forces, friction in the bias pass), at session 15's (1 kHz contacts, 16 sweeps), at
+//! session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of those (1
+//! sweep, no bias friction), which the replay used until session 14. At the
 //! defaults it also times `run_replays`, the whole motion, windows and phases on one
 //! worker per core, as `simulate` and `validate` run them.
 
@@ -22,7 +23,10 @@ use std::time::Instant;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let default = ReplaySettings::default();
-    let mut two = default;
+    let mut soft = default;
+    soft.world.contact_frequency = 1000.0;
+    soft.world.pgs_iterations = 16;
+    let mut two = soft;
     two.world.substeps = 2;
     two.world.contact_frequency = 2000.0;
     let mut rapier = two;
@@ -41,7 +45,8 @@ fn main() {
     );
     for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
         [
-            (n, ("1 substep", default)),
+            (n, ("rigid", default)),
+            (n, ("1 kHz, 16", soft)),
             (n, ("2 substeps", two)),
             (n, ("2, Rapier's", rapier)),
         ]

@@ -113,6 +113,14 @@ pub enum TrackingMode {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ContactStart {
+    /// Warm-start the contact solve from the plan's forces on each stance body
+    Plan,
+    /// Start from zero impulses
+    Cold,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FeedForwardMode {
     /// The plan's torque at each step's start
     Sampled,
@@ -147,9 +155,10 @@ pub struct ReplayArgs {
     /// replay's is to solve it there too, so that pass cannot slide a stance foot)
     #[arg(long)]
     pub no_bias_friction: bool,
-    /// Natural frequency (Hz) of contacts with the surfaces: penetration ∝ 1/f²
-    /// (Rapier's default of 60 lets a stance foot rock by a millimetre in 0.2 s); at
-    /// most substeps/dt, beyond which the contact solve rings
+    /// Natural frequency (Hz) of contacts with the surfaces, 0 for rigid ones (the
+    /// default: Rapier's soft contacts let a loaded robot sag in every step, 5.9e-6 rad
+    /// on exact statics at 1 kHz); a soft contact's penetration ∝ 1/f², at most
+    /// substeps/dt, beyond which the contact solve rings
     #[arg(long, default_value_t = crate::sim::world::WorldSettings::default().contact_frequency)]
     pub contact_frequency: f64,
     /// Window length (s) of the segment replays
@@ -170,6 +179,11 @@ pub struct ReplayArgs {
     /// Torque of each step: still open-loop either way (a function of the plan alone)
     #[arg(long, value_enum, default_value = "sampled")]
     pub feed_forward: FeedForwardMode,
+    /// What every replay's first contact solve starts from: the plan's forces at its
+    /// start (split over the points Rapier finds), or zero impulses, a fresh Rapier
+    /// world's, which can settle on a contact branch the plan does not take
+    #[arg(long, value_enum, default_value = "plan")]
+    pub contact_start: ContactStart,
     /// Add feedback (never the default; reported as such)
     #[arg(long, value_enum)]
     pub tracking: Option<TrackingMode>,
@@ -194,6 +208,7 @@ impl ReplayArgs {
             "divergence_angle": self.divergence_angle,
             "start_velocity": format!("{:?}", self.start_velocity),
             "feed_forward": format!("{:?}", self.feed_forward),
+            "contact_start": format!("{:?}", self.contact_start),
             "tracking": self.tracking.map_or("none".to_string(), |_| format!("pd kp={} kd={}", self.kp, self.kd))})
     }
 
@@ -208,7 +223,12 @@ impl ReplayArgs {
             }
         };
         positive("dt", self.dt)?;
-        positive("contact-frequency", self.contact_frequency)?;
+        if !(self.contact_frequency.is_finite() && self.contact_frequency >= 0.0) {
+            return Err(Error::Usage(format!(
+                "--contact-frequency must be 0 (rigid) or a positive number of Hz, got {}",
+                self.contact_frequency
+            )));
+        }
         positive("segment", self.segment)?;
         positive("divergence-position", self.divergence_position)?;
         positive("divergence-angle", self.divergence_angle)?;
@@ -253,6 +273,7 @@ impl ReplayArgs {
                     FeedForwardMode::Sampled => crate::sim::feedforward::FeedForward::Sampled,
                     FeedForwardMode::Consistent => crate::sim::feedforward::FeedForward::Consistent,
                 },
+                seed_contacts: self.contact_start == ContactStart::Plan,
                 tracking: self.tracking.map(|_| Tracking {
                     kp: self.kp,
                     kd: self.kd,

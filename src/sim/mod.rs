@@ -6,4 +6,5 @@ pub mod ideal;
 pub mod reference;
 pub mod replay;
 pub mod replays;
+pub mod warm_start;
 pub mod world;

@@ -24,6 +24,9 @@ pub struct ReplaySettings {
     /// The plan's torque sampled at each step's start, or the discretisation-consistent
     /// one (which also sets the start velocity: `half_step_velocity` is then unused).
     pub feed_forward: FeedForward,
+    /// Start the contact solve from the plan's forces (`sim::warm_start`) rather than
+    /// from zero impulses.
+    pub seed_contacts: bool,
     pub tracking: Option<Tracking>,
     /// The whole-motion replay stops once the robot has clearly fallen: base drift past
     /// this distance (m) or angle (rad).
@@ -37,6 +40,7 @@ impl Default for ReplaySettings {
             world: WorldSettings::default(),
             half_step_velocity: true,
             feed_forward: FeedForward::Sampled,
+            seed_contacts: true,
             tracking: None,
             fall_position: 0.5,
             fall_angle: 1.0,
@@ -105,6 +109,12 @@ pub fn replay(
         first.qd.clone()
     };
     world.set_state(&first.q, &qd0);
+    if settings.seed_contacts {
+        // Rapier's snapshot layout is pinned with its version; the tests check it.
+        if let Err(e) = world.seed_contacts(&first.q, &qd0, &first.points) {
+            panic!("cannot seed Rapier's contact solve: {e}");
+        }
+    }
     let mut tracker = StanceTracker::new(reference.scenario(), &mut ws, &first);
     let n = ((t1 - t0) / dt).round().max(0.0) as usize;
     let mut run = Run {

@@ -7,6 +7,8 @@ use crate::model::kinematics::{forward_kinematics, link_pose};
 use crate::model::robot::Shape;
 use crate::model::surface::{Surface, SURFACE_DEPTH};
 use crate::model::{Model, Workspace};
+use crate::problem::motion::PointForce;
+use crate::sim::warm_start::{rewrite_warm_starts, split_over_points, WarmStart};
 use rapier2d_f64::prelude::*;
 use std::collections::HashMap;
 
@@ -23,15 +25,26 @@ pub struct WorldSettings {
     /// Projected Gauss-Seidel sweeps per substep (Rapier's
     /// `num_internal_pgs_iterations`, default 1). One sweep leaves the coupled
     /// contact-and-multibody solve far from converged: a loaded foot slid 3 mm in 0.1 s
-    /// with its force well inside the cone (README, "The replay").
+    /// with its force well inside the cone (README, "The replay"). Rapier integrates
+    /// the positions with the velocities of this pass, so what it leaves unconverged
+    /// moves the robot: on exact statics with rigid contacts 16 sweeps leave 1.9e-6 rad
+    /// after one step, 64 2.4e-11 (from zero impulses; from the plan's, 32 reach
+    /// round-off).
     pub pgs_iterations: usize,
     /// Solve friction in the penetration-correction pass too (Rapier's
     /// `friction_in_bias_pass`, default off): without it that pass moves a stance foot
     /// tangentially unopposed.
     pub bias_friction: bool,
-    /// Natural frequency (Hz) of the contacts against static surfaces: penetration under
-    /// a load scales as 1/f². At most `substeps / dt`, beyond which the solve rings; the
-    /// default is that limit for one substep of 1 ms.
+    /// Natural frequency (Hz) of the contacts against static surfaces, or 0 (the
+    /// default) for rigid ones. Rapier's soft contacts solve the pass whose velocities
+    /// move the positions with a softened impulse (its `cfm_factor`, 0.994 at 1 kHz and
+    /// ζ = 10) and leave the rest to a stabilisation pass that moves only velocities, so
+    /// a loaded contact lets the robot sag in every step until its penetration bias
+    /// catches up: 5.9e-6 rad in one step of exact statics at 1 kHz (README, "The replay",
+    /// session 28). At 0 the bias and the softening are both zero (Rapier's `erp` and
+    /// `cfm` vanish with the frequency): the contacts are velocity-level constraints with
+    /// no position correction, which a replay of at most a few seconds does not need.
+    /// A positive frequency is at most `substeps / dt`, beyond which the solve rings.
     pub contact_frequency: f64,
     /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
     pub fixed_base: bool,
@@ -42,9 +55,9 @@ impl Default for WorldSettings {
         WorldSettings {
             dt: 1e-3,
             substeps: 1,
-            pgs_iterations: 16,
+            pgs_iterations: 64,
             bias_friction: true,
-            contact_frequency: 1000.0,
+            contact_frequency: 0.0,
             fixed_base: false,
         }
     }
@@ -53,6 +66,10 @@ impl Default for WorldSettings {
 /// Height (m) of the box through which a contact body collides: its bottom edge runs
 /// through the contact points; thin, so that only that edge can touch.
 const CONTACT_BOX_HEIGHT: f64 = 0.02;
+
+/// Separation (m) up to which a contact point Rapier found counts as touching when the
+/// warm start is seeded: a loaded point sits about 1e-7 m deep at 1 kHz.
+const TOUCHING: f64 = 1e-5;
 
 /// What a collider belongs to.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -378,6 +395,17 @@ impl World {
         let mb = mbs.get_multibody_mut(id.multibody).expect("multibody");
         mb.forward_kinematics(bodies, fixed);
         mb.update_rigid_bodies(bodies, true);
+        // The bodies moved without a position change flag, which is what makes Rapier
+        // move their colliders at the next step: in a world that has stepped, its
+        // narrow phase would otherwise see the robot where the last step left it.
+        for (&h, owner) in &self.owners {
+            if matches!(owner, Owner::Link { .. }) {
+                let col = &mut self.pw.colliders[h];
+                if let Some(pose) = col.position_wrt_parent().copied() {
+                    col.set_position_wrt_parent(pose);
+                }
+            }
+        }
         for &h in &self.bodies {
             let rb = &mut bodies[h];
             rb.reset_forces(false);
@@ -417,6 +445,121 @@ impl World {
 
     pub fn step(&mut self) {
         self.pw.step();
+    }
+
+    /// Starts the contact solve from the plan's forces instead of zero impulses
+    /// (`sim::warm_start` says why and how): one priming step lets Rapier find the
+    /// contacts at `(q, qd)`, the robot is put back there, and each robot-surface
+    /// manifold's warm start is set from the planned forces on its contact body
+    /// (`planned`, the plan's stance points), split over the points Rapier found; every
+    /// other contact starts from zero. Returns how many points were seeded.
+    pub fn seed_contacts(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        planned: &[PointForce<f64>],
+    ) -> Result<usize, String> {
+        self.step();
+        self.set_state(q, qd);
+        let h = self.settings.dt / self.settings.substeps.max(1) as f64;
+        let (mut old, mut new, mut seeded) = (Vec::new(), Vec::new(), 0);
+        for pair in self.pw.narrow_phase.contact_pairs() {
+            let owners = (
+                self.owners.get(&pair.collider1).copied(),
+                self.owners.get(&pair.collider2).copied(),
+            );
+            let robot = match owners {
+                (Some(Owner::Link { body: Some(b), .. }), Some(Owner::Surface(_))) => {
+                    Some((b, pair.collider1, true))
+                }
+                (Some(Owner::Surface(_)), Some(Owner::Link { body: Some(b), .. })) => {
+                    Some((b, pair.collider2, false))
+                }
+                _ => None,
+            };
+            for m in pair.manifolds() {
+                old.extend(m.points.iter().map(|p| WarmStart {
+                    normal: p.data.warmstart_impulse,
+                    tangent: p.data.warmstart_tangent_impulse[0],
+                }));
+                let start = new.len();
+                new.resize(
+                    old.len(),
+                    WarmStart {
+                        normal: 0.0,
+                        tangent: 0.0,
+                    },
+                );
+                let Some((body, collider, robot_first)) = robot else {
+                    continue;
+                };
+                let forces: Vec<([f64; 2], [f64; 2])> = planned
+                    .iter()
+                    .filter(|pf| pf.body == body)
+                    .map(|pf| (pf.pos, pf.force))
+                    .collect();
+                // Only points in touch carry load; speculative ones start at zero.
+                let touching: Vec<usize> = (0..m.points.len())
+                    .filter(|&i| m.points[i].dist <= TOUCHING)
+                    .collect();
+                if forces.is_empty() || touching.is_empty() {
+                    continue;
+                }
+                let col = &self.pw.colliders[collider];
+                let parent = col.parent().expect("robot colliders have a parent");
+                let pose = *self.pw.bodies[parent].position()
+                    * *col
+                        .position_wrt_parent()
+                        .expect("robot colliders have a parent");
+                let world: Vec<[f64; 2]> = touching
+                    .iter()
+                    .map(|&i| {
+                        let p = &m.points[i];
+                        let local = if robot_first { p.local_p1 } else { p.local_p2 };
+                        let w = pose.transform_point(local);
+                        [w.x, w.y]
+                    })
+                    .collect();
+                let normal = m.data.normal;
+                // The direction the surface pushes the robot: collider 1's outward normal,
+                // turned round when collider 1 is the robot.
+                let push = if robot_first {
+                    [-normal.x, -normal.y]
+                } else {
+                    [normal.x, normal.y]
+                };
+                for (&i, (fnormal, ftangent)) in touching
+                    .iter()
+                    .zip(split_over_points(&world, push, &forces))
+                {
+                    // Rapier's tangent row runs along (n_y, −n_x) of its own normal, which
+                    // is −(push_y, −push_x) for either order of the pair.
+                    new[start + i] = WarmStart {
+                        normal: h * fnormal,
+                        tangent: -h * ftangent,
+                    };
+                    seeded += 1;
+                }
+            }
+        }
+        let snapshot = serde_json::to_string(&self.pw.narrow_phase).map_err(|e| e.to_string())?;
+        let edited = rewrite_warm_starts(&snapshot, &old, &new)?;
+        self.pw.narrow_phase = serde_json::from_str(&edited).map_err(|e| e.to_string())?;
+        Ok(seeded)
+    }
+
+    /// Every robot-surface contact point's warm-start impulses, as Rapier holds them.
+    pub fn warm_starts(&self) -> Vec<WarmStart> {
+        self.pw
+            .narrow_phase
+            .contact_pairs()
+            .flat_map(|pair| pair.manifolds())
+            .flat_map(|m| &m.points)
+            .map(|p| WarmStart {
+                normal: p.data.warmstart_impulse,
+                tangent: p.data.warmstart_tangent_impulse[0],
+            })
+            .collect()
     }
 
     /// Every active contact point between the robot and a surface, with its force.

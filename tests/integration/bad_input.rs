@@ -544,6 +544,7 @@ fn simulate_rejects_bad_replay_settings() {
         ("--substeps", "0"),
         ("--pgs-iterations", "0"),
         ("--contact-frequency", "1e9"),
+        ("--contact-frequency", "-5"),
     ] {
         let arg = format!("{flag}={value}");
         let (code, _out, err) = run(&["simulate", path.to_str().unwrap(), &arg], &dir);

@@ -213,7 +213,6 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
         "base_angle_drift",
         "joint_drift",
         "time_to_divergence",
-        "growth_rate",
         "slip",
         "separation",
         "min_planned_margin",
@@ -225,6 +224,14 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
             s["metrics"]
         );
     }
+    // A growth rate is fitted only to a drift that grew: with rigid contacts the
+    // standing robot's replay stays within 1e-5 rad over its 0.5 s, and the key is
+    // then absent.
+    assert!(
+        s["metrics"]["growth_rate"].is_number() || s["metrics"]["diverged"] == false,
+        "metrics: {}",
+        s["metrics"]
+    );
     assert!(
         s["metrics"]["segment_base_position_drift"]
             .as_f64()

@@ -205,7 +205,7 @@ fn standing_plan() -> multicontact::problem::Problem {
 }
 
 /// Replays the standing plan under `world` and checks its segments against bounds for a
-/// contact of `world.contact_frequency`.
+/// contact of `world.contact_frequency` (0: rigid).
 fn standing_still_holds(world: WorldSettings) {
     use multicontact::problem::init::Init;
     use multicontact::sim::replays::{run_replays, ReplayPlan};
@@ -220,7 +220,6 @@ fn standing_still_holds(world: WorldSettings) {
         .windows
         .iter()
         .fold(1.0f64, |a, s| a.min(s.contacts.min_simulated_margin));
-    let lambda = r.whole.growth.expect("a growth fit").rate;
     let model = r.linearised[0].rate;
     let f = world.contact_frequency;
     let ideal = r.windows.iter().fold(0.0f64, |a, s| {
@@ -237,22 +236,12 @@ fn standing_still_holds(world: WorldSettings) {
     );
     eprintln!(
         "standing ({} substeps, {f} Hz): segment drift {dp:.2e} m {da:.2e} rad joints {dj:.2e} rad, \
-         slip {slip:.2e} m, margin {margin:.3}, λ fit {lambda:.2} vs linearised {model:.2} 1/s, \
+         slip {slip:.2e} m, margin {margin:.3}, growth {:?} vs linearised {model:.2} 1/s, \
          diverged at {:?}",
-        world.substeps, r.whole.time_to_divergence
+        world.substeps,
+        r.whole.growth.map(|g| g.rate),
+        r.whole.time_to_divergence
     );
-    // The plan is exact statics, so what drifts is the engine's first error (the
-    // contact solve of a fresh world without warm start, and the contact's compliance,
-    // g/ω²: 6e-8 m at 2 kHz) amplified by the unstable mode over 0.2 s (e^{0.2 λ} ≈ 200
-    // at λ ≈ 26/s). Measured at 2 kHz (2 substeps): 2.5e-5 m, 4.0e-5 rad, 6.1e-4 rad
-    // joints (Rapier's one-sweep solve: 3.7e-5 m, 5.7e-5 rad, 8.9e-4 rad); the bounds
-    // allow about three times that. The compliance, and with it the drift, scales as
-    // 1/f²: at the default 1 kHz (1 substep) 9.9e-5 m, 1.6e-4 rad, 2.4e-3 rad. Rapier's
-    // default softness (60 Hz: 7e-4 m) or a leftover joint damping break them.
-    let scale = (2000.0 / f).powi(2);
-    assert!(dp < 8e-5 * scale, "segment base drift {dp} m");
-    assert!(da < 1.2e-4 * scale, "segment base angle drift {da} rad");
-    assert!(dj < 2e-3 * scale, "segment joint drift {dj} rad");
     // A foot under a normal force inside its cone sticks: with the contact solve
     // converged and friction in its bias pass too, the slip is round-off (2e-11 m).
     // Rapier's one sweep without bias friction let it creep 1.1e-6 m here, and 3 mm in
@@ -262,11 +251,43 @@ fn standing_still_holds(world: WorldSettings) {
         margin > 0.9,
         "a pure normal force stays inside the cone: {margin}"
     );
+    if f == 0.0 {
+        // Rigid contacts started from the plan's forces: Rapier holds exact statics as
+        // the ideal engine does, to the contact solve's convergence (measured 5.7e-11 m,
+        // 1.3e-10 rad, 2.6e-9 rad joints over 0.2 s, through an amplification of
+        // e^{0.2 λ} ≈ 200). Soft contacts of 1 kHz drifted 3.2e-5 m, 6.9e-5 rad and
+        // 1.5e-3 rad here; 16 sweeps 3.0e-5 m.
+        assert!(dp < 1e-8, "segment base drift {dp} m");
+        assert!(da < 1e-8, "segment base angle drift {da} rad");
+        assert!(dj < 1e-7, "segment joint drift {dj} rad");
+        // With little but round-off to amplify, the open-loop motion does not diverge
+        // within its 0.5 s: e^{0.5 λ} ≈ 4e5 turns a start error of 2e-10 into 1e-4 m
+        // (measured 1.4e-5 m).
+        assert_eq!(r.whole.time_to_divergence, None, "diverged");
+        let last = r.whole_run.last().expect("a whole-motion replay");
+        assert!(
+            last.metrics.base_position < 1e-4,
+            "whole motion off by {} m",
+            last.metrics.base_position
+        );
+        return;
+    }
+    // Soft contacts: what drifts is the engine's first error (the contact's compliance,
+    // g/ω²: 6e-8 m at 2 kHz, which the robot sags into) amplified by the unstable mode
+    // over 0.2 s (e^{0.2 λ} ≈ 200 at λ ≈ 26/s). Measured at 2 kHz (2 substeps): 2.5e-5
+    // m, 4.0e-5 rad, 6.1e-4 rad joints; the bounds allow about three times that, scaled
+    // as the compliance (1/f²). Rapier's default softness (60 Hz: 7e-4 m) or a leftover
+    // joint damping break them.
+    let scale = (2000.0 / f).powi(2);
+    assert!(dp < 8e-5 * scale, "segment base drift {dp} m");
+    assert!(da < 1.2e-4 * scale, "segment base angle drift {da} rad");
+    assert!(dj < 2e-3 * scale, "segment joint drift {dj} rad");
     // Open-loop divergence is the model's own instability, not an engine artefact.
     assert!(
         r.whole.time_to_divergence.is_some(),
         "an unstable posture must diverge"
     );
+    let lambda = r.whole.growth.expect("a growth fit").rate;
     assert!(
         (lambda - model).abs() < 0.2 * model,
         "λ {lambda} vs linearised {model}"
@@ -275,7 +296,8 @@ fn standing_still_holds(world: WorldSettings) {
 
 #[test]
 fn standing_still_segments_hold_and_divergence_is_the_models_instability() {
-    // The defaults (1 substep, 1 kHz), and the stiffer 2 kHz contact that 2 substeps allow.
+    // The defaults (rigid contacts), and the soft 2 kHz contact that 2 substeps allow,
+    // whose sag seeds the instability the whole-motion replay then measures.
     standing_still_holds(WorldSettings::default());
     standing_still_holds(WorldSettings {
         substeps: 2,
@@ -649,5 +671,60 @@ fn a_sliding_stance_foot_is_held_to_the_surfaces_friction_cone() {
     assert!(
         least > -1e-12,
         "least margin against the ground's cone {least}"
+    );
+}
+
+#[test]
+fn a_seeded_contact_solve_starts_from_the_plans_forces() {
+    use multicontact::problem::init::Init;
+    use multicontact::sim::reference::Reference;
+    let problem = standing_plan();
+    let p = problem.initial_guess(Init::Posture);
+    let mut r = Reference::new(&problem, &p);
+    let s0 = r.sample(0.1);
+    let sc = &problem.sc;
+    let planned: f64 = s0.points.iter().map(|pf| pf.force[1]).sum();
+    let first_step_force = |seed: bool, sweeps: usize| {
+        let settings = WorldSettings {
+            pgs_iterations: sweeps,
+            ..Default::default()
+        };
+        let dt = settings.dt;
+        let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings);
+        w.set_state(&s0.q, &s0.qd);
+        if seed {
+            let seeded = w.seed_contacts(&s0.q, &s0.qd, &s0.points).unwrap();
+            assert_eq!(seeded, 2, "the stance foot's two corners");
+            let held: f64 = w.warm_starts().iter().map(|ws| ws.normal).sum();
+            assert!(
+                (held / dt - planned).abs() < 1e-9 * planned,
+                "warm starts hold {} N against {planned} N planned",
+                held / dt
+            );
+            let q = w.positions();
+            assert!(
+                q.iter().zip(&s0.q).all(|(a, b)| (a - b).abs() < 1e-12),
+                "the priming step is undone"
+            );
+        }
+        w.set_torques(&sc.model, &s0.tau);
+        w.step();
+        w.contacts().iter().map(|c| c.force[1]).sum::<f64>()
+    };
+    // One sweep is far from converged, so what the first solve starts from shows; the
+    // converged solve (64 sweeps) is the same from either start.
+    let converged = first_step_force(false, 64);
+    let (seeded, cold) = (first_step_force(true, 1), first_step_force(false, 1));
+    eprintln!(
+        "first step's normal force: planned {planned:.3} N, converged {converged:.3}, \
+         one sweep seeded {seeded:.3}, cold {cold:.3}"
+    );
+    assert!(
+        (first_step_force(true, 64) - converged).abs() < 1e-6 * converged,
+        "a seed changes the converged solve"
+    );
+    assert!(
+        (cold - converged).abs() > 10.0 * (seeded - converged).abs(),
+        "one sweep from the seed lands at {seeded} N, from zero at {cold} N, against {converged} N converged"
     );
 }
