@@ -15,7 +15,7 @@
 
 /// A manifold point's warm-start impulses: along the manifold's normal row and its
 /// tangent row, in Rapier's sign conventions.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WarmStart {
     pub normal: f64,
     pub tangent: f64,

@@ -68,7 +68,8 @@ impl Default for WorldSettings {
 const CONTACT_BOX_HEIGHT: f64 = 0.02;
 
 /// Separation (m) up to which a contact point Rapier found counts as touching when the
-/// warm start is seeded: a loaded point sits about 1e-7 m deep at 1 kHz.
+/// warm start is seeded: a stance point sits at 0 with rigid contacts, about 1e-7 m
+/// deep under load with soft 1 kHz ones.
 const TOUCHING: f64 = 1e-5;
 
 /// What a collider belongs to.
@@ -461,83 +462,15 @@ impl World {
     ) -> Result<usize, String> {
         self.step();
         self.set_state(q, qd);
-        let h = self.settings.dt / self.settings.substeps.max(1) as f64;
-        let (mut old, mut new, mut seeded) = (Vec::new(), Vec::new(), 0);
+        let old = self.warm_starts();
+        let mut new = Vec::with_capacity(old.len());
+        let mut seeded = 0;
         for pair in self.pw.narrow_phase.contact_pairs() {
-            let owners = (
-                self.owners.get(&pair.collider1).copied(),
-                self.owners.get(&pair.collider2).copied(),
-            );
-            let robot = match owners {
-                (Some(Owner::Link { body: Some(b), .. }), Some(Owner::Surface(_))) => {
-                    Some((b, pair.collider1, true))
-                }
-                (Some(Owner::Surface(_)), Some(Owner::Link { body: Some(b), .. })) => {
-                    Some((b, pair.collider2, false))
-                }
-                _ => None,
-            };
             for m in pair.manifolds() {
-                old.extend(m.points.iter().map(|p| WarmStart {
-                    normal: p.data.warmstart_impulse,
-                    tangent: p.data.warmstart_tangent_impulse[0],
-                }));
                 let start = new.len();
-                new.resize(
-                    old.len(),
-                    WarmStart {
-                        normal: 0.0,
-                        tangent: 0.0,
-                    },
-                );
-                let Some((body, collider, robot_first)) = robot else {
-                    continue;
-                };
-                let forces: Vec<([f64; 2], [f64; 2])> = planned
-                    .iter()
-                    .filter(|pf| pf.body == body)
-                    .map(|pf| (pf.pos, pf.force))
-                    .collect();
-                // Only points in touch carry load; speculative ones start at zero.
-                let touching: Vec<usize> = (0..m.points.len())
-                    .filter(|&i| m.points[i].dist <= TOUCHING)
-                    .collect();
-                if forces.is_empty() || touching.is_empty() {
-                    continue;
-                }
-                let col = &self.pw.colliders[collider];
-                let parent = col.parent().expect("robot colliders have a parent");
-                let pose = *self.pw.bodies[parent].position()
-                    * *col
-                        .position_wrt_parent()
-                        .expect("robot colliders have a parent");
-                let world: Vec<[f64; 2]> = touching
-                    .iter()
-                    .map(|&i| {
-                        let p = &m.points[i];
-                        let local = if robot_first { p.local_p1 } else { p.local_p2 };
-                        let w = pose.transform_point(local);
-                        [w.x, w.y]
-                    })
-                    .collect();
-                let normal = m.data.normal;
-                // The direction the surface pushes the robot: collider 1's outward normal,
-                // turned round when collider 1 is the robot.
-                let push = if robot_first {
-                    [-normal.x, -normal.y]
-                } else {
-                    [normal.x, normal.y]
-                };
-                for (&i, (fnormal, ftangent)) in touching
-                    .iter()
-                    .zip(split_over_points(&world, push, &forces))
-                {
-                    // Rapier's tangent row runs along (n_y, −n_x) of its own normal, which
-                    // is −(push_y, −push_x) for either order of the pair.
-                    new[start + i] = WarmStart {
-                        normal: h * fnormal,
-                        tangent: -h * ftangent,
-                    };
+                new.resize(start + m.points.len(), WarmStart::default());
+                for (i, ws) in self.manifold_seed(pair, m, planned) {
+                    new[start + i] = ws;
                     seeded += 1;
                 }
             }
@@ -548,7 +481,80 @@ impl World {
         Ok(seeded)
     }
 
-    /// Every robot-surface contact point's warm-start impulses, as Rapier holds them.
+    /// The warm starts of the touching points of manifold `m` of `pair` (by index into
+    /// its points) when the pair is a contact body's box against a surface and the plan
+    /// puts forces on that body; nothing otherwise.
+    fn manifold_seed(
+        &self,
+        pair: &ContactPair,
+        m: &ContactManifold,
+        planned: &[PointForce<f64>],
+    ) -> Vec<(usize, WarmStart)> {
+        let owners = (
+            self.owners.get(&pair.collider1).copied(),
+            self.owners.get(&pair.collider2).copied(),
+        );
+        let (body, collider, robot_first) = match owners {
+            (Some(Owner::Link { body: Some(b), .. }), Some(Owner::Surface(_))) => {
+                (b, pair.collider1, true)
+            }
+            (Some(Owner::Surface(_)), Some(Owner::Link { body: Some(b), .. })) => {
+                (b, pair.collider2, false)
+            }
+            _ => return Vec::new(),
+        };
+        let forces: Vec<([f64; 2], [f64; 2])> = planned
+            .iter()
+            .filter(|pf| pf.body == body)
+            .map(|pf| (pf.pos, pf.force))
+            .collect();
+        // Only points in touch carry load; speculative ones start at zero.
+        let touching: Vec<usize> = (0..m.points.len())
+            .filter(|&i| m.points[i].dist <= TOUCHING)
+            .collect();
+        if forces.is_empty() || touching.is_empty() {
+            return Vec::new();
+        }
+        let col = &self.pw.colliders[collider];
+        let parent = col.parent().expect("robot colliders have a parent");
+        let pose = *self.pw.bodies[parent].position()
+            * *col
+                .position_wrt_parent()
+                .expect("robot colliders have a parent");
+        let world: Vec<[f64; 2]> = touching
+            .iter()
+            .map(|&i| {
+                let p = &m.points[i];
+                let w = pose.transform_point(if robot_first { p.local_p1 } else { p.local_p2 });
+                [w.x, w.y]
+            })
+            .collect();
+        // The direction the surface pushes the robot: collider 1's outward normal,
+        // turned round when collider 1 is the robot.
+        let n = m.data.normal;
+        let push = if robot_first {
+            [-n.x, -n.y]
+        } else {
+            [n.x, n.y]
+        };
+        let h = self.settings.dt / self.settings.substeps.max(1) as f64;
+        touching
+            .into_iter()
+            .zip(split_over_points(&world, push, &forces))
+            .map(|(i, (fnormal, ftangent))| {
+                // Rapier's tangent row runs along (n_y, −n_x) of its own normal, which is
+                // −(push_y, −push_x) for either order of the pair.
+                let ws = WarmStart {
+                    normal: h * fnormal,
+                    tangent: -h * ftangent,
+                };
+                (i, ws)
+            })
+            .collect()
+    }
+
+    /// Every contact point's warm-start impulses as Rapier holds them, in the order its
+    /// `contact_pairs()`, `manifolds()` and `points` visit them.
     pub fn warm_starts(&self) -> Vec<WarmStart> {
         self.pw
             .narrow_phase
