@@ -121,6 +121,14 @@ pub enum ContactStart {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CoriolisMode {
+    /// At the step's start velocity: plain symplectic Euler (vendored Rapier's switch)
+    Explicit,
+    /// Rapier's stock linearly implicit form, its own approximation of ∂c/∂v
+    Implicit,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FeedForwardMode {
     /// The plan's torque at each step's start
     Sampled,
@@ -176,9 +184,16 @@ pub struct ReplayArgs {
     /// Initial velocity of every replay (with --feed-forward sampled)
     #[arg(long, value_enum, default_value = "half-step")]
     pub start_velocity: StartVelocity,
-    /// Torque of each step: still open-loop either way (a function of the plan alone)
-    #[arg(long, value_enum, default_value = "sampled")]
+    /// Torque of each step: still open-loop either way (a function of the plan alone).
+    /// The ideal-engine yardstick beside every window is computed with `sampled` only
+    #[arg(long, value_enum, default_value = "consistent")]
     pub feed_forward: FeedForwardMode,
+    /// The multibody's velocity-product (Coriolis, centrifugal) forces in Rapier's
+    /// velocity update: explicit (the default) or Rapier's stock implicit form, which
+    /// added up to 0.3 rad/s² of spurious joint acceleration at 3 rad/s and made walk's
+    /// joint drift 44 mrad
+    #[arg(long, value_enum, default_value = "explicit")]
+    pub coriolis: CoriolisMode,
     /// What every replay's first contact solve starts from: the plan's forces at its
     /// start (split over the points Rapier finds), or zero impulses, a fresh Rapier
     /// world's, which can settle on a contact branch the plan does not take
@@ -208,6 +223,7 @@ impl ReplayArgs {
             "divergence_angle": self.divergence_angle,
             "start_velocity": format!("{:?}", self.start_velocity),
             "feed_forward": format!("{:?}", self.feed_forward),
+            "coriolis": format!("{:?}", self.coriolis),
             "contact_start": format!("{:?}", self.contact_start),
             "tracking": self.tracking.map_or("none".to_string(), |_| format!("pd kp={} kd={}", self.kp, self.kd))})
     }
@@ -266,6 +282,7 @@ impl ReplayArgs {
                     pgs_iterations: self.pgs_iterations,
                     bias_friction: !self.no_bias_friction,
                     contact_frequency: self.contact_frequency,
+                    implicit_coriolis: self.coriolis == CoriolisMode::Implicit,
                     fixed_base: false,
                 },
                 half_step_velocity: self.start_velocity == StartVelocity::HalfStep,

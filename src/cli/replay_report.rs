@@ -71,6 +71,7 @@ pub fn replay_json(r: &Replays, settings: &crate::sim::replay::ReplaySettings) -
         "bias_friction": w.bias_friction,
         "mode": if tracking { "pd_tracking" } else { "open_loop" },
         "feed_forward": settings.feed_forward.name(),
+        "coriolis": if w.implicit_coriolis { "implicit" } else { "explicit" },
         "contact_start": if settings.seed_contacts { "plan" } else { "cold" },
         "linearised": r.linearised,
         "segments": r.windows,

@@ -4,21 +4,24 @@
 //!
 //! Rapier integrates a multibody by symplectic Euler in its own coordinates
 //! `χ = (base centre of mass, base angle, joint angles)`: `v⁺ = v + h a`, `χ⁺ = χ + h v⁺`,
-//! with the velocity-product (Coriolis) forces made linearly implicit, i.e. taken at
-//! `v⁺` (`(M + h ∂c/∂v) a = τ − c(χ, v)`). Fed the plan's torque sampled at `t_k`, that
-//! scheme is first order: its velocities are the plan's half a step back only to first
-//! order, and its Coriolis forces are a half step ahead. Here every step instead gets
-//! the torque of inverse dynamics at the plan's sample `χ_k`, with the velocity the
-//! engine will use and the acceleration the engine must produce:
+//! with the velocity-product (Coriolis) forces `c` taken at the step's start velocity
+//! (the replay's default, `WorldSettings::implicit_coriolis` off) or, in stock Rapier,
+//! made linearly implicit, i.e. roughly at `v⁺` (`(M + h ∂c/∂v) a = τ − c(χ, v)`). Fed
+//! the plan's torque sampled at `t_k`, that scheme is first order: its velocities are
+//! the plan's half a step back only to first order. Here every step instead gets the
+//! torque of inverse dynamics at the plan's sample `χ_k`, with the velocity the engine
+//! evaluates `c` at and the acceleration the engine must produce:
 //!
 //! `v⁻ = (χ_k − χ_{k−1}) / h`, `v⁺ = (χ_{k+1} − χ_k) / h`, `a = (v⁺ − v⁻) / h`,
-//! `τ_k = D_joints(χ_k, v⁺, a) − J_jointsᵀ f_k`,
+//! `τ_k = D_joints(χ_k, v⁻, a) − J_jointsᵀ f_k` (`v⁺` in place of `v⁻` for implicit `c`),
 //!
 //! where `f_k` are the plan's contact forces at `t_k` corrected, least-norm, so that the
 //! base rows `D_base = Σ G f` hold with these discrete quantities. A replay started at
-//! `v⁻` of its first step then meets every plan sample exactly in a rigid world; what it
-//! still misses is the plan's inconsistency with physics (and the contact solve's
-//! softness), not the integrator's order. The torques depend on the plan alone, never
+//! `v⁻` of its first step then meets every plan sample exactly when nothing but the
+//! multibody acts (with explicit `c`; Rapier's implicit term is its own approximation
+//! of `∂c/∂v`, so `v⁺` meets it only to first order); what it still misses is the
+//! plan's inconsistency with physics and the contacts' velocity-level rows (which hold
+//! `J(χ_k) v⁺ = 0` where the plan has `O(h)`), not the integrator's order. The torques depend on the plan alone, never
 //! on the simulated state: the replay stays open-loop.
 
 use super::reference::Reference;
@@ -100,12 +103,15 @@ pub fn start_velocity(reference: &mut Reference, t0: f64, h: f64) -> Vec<f64> {
     model_velocity(&reference.scenario().model, &q, &v)
 }
 
-/// The consistent torque of the engine step `[t, t + h]`, written into `tau`.
+/// The consistent torque of the engine step `[t, t + h]`, written into `tau`, for an
+/// engine whose velocity-product forces are explicit (`implicit_coriolis` false) or
+/// linearly implicit.
 pub fn consistent_torque(
     reference: &mut Reference,
     ws: &mut Workspace<f64>,
     t: f64,
     h: f64,
+    implicit_coriolis: bool,
     tau: &mut [f64],
 ) {
     let prev = chi_at(reference, t - h);
@@ -114,12 +120,18 @@ pub fn consistent_torque(
     let m = &reference.scenario().model;
     let now = engine_coordinates(m, &sample.q);
     let n = now.len();
-    let vp: Vec<f64> = (0..n).map(|i| (next[i] - now[i]) / h).collect();
     let a: Vec<f64> = (0..n)
         .map(|i| (next[i] - 2.0 * now[i] + prev[i]) / (h * h))
         .collect();
-    let qd = model_velocity(m, &sample.q, &vp);
-    let qdd = model_acceleration(m, &sample.q, &vp, &a);
+    let v: Vec<f64> = if implicit_coriolis {
+        (0..n).map(|i| (next[i] - now[i]) / h).collect()
+    } else {
+        (0..n).map(|i| (now[i] - prev[i]) / h).collect()
+    };
+    // The base's conversion takes the velocity the engine's update sees too (its
+    // `ω × (ω × Rc)` term belongs to the same velocity-product forces).
+    let qd = model_velocity(m, &sample.q, &v);
+    let qdd = model_acceleration(m, &sample.q, &v, &a);
     let mut d = vec![0.0; n];
     rnea(m, ws, &sample.q, &qd, &qdd, &mut d);
 

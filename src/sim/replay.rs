@@ -21,8 +21,11 @@ pub struct ReplaySettings {
     /// Start from `q̇(t₀) − dt/2·q̈(t₀)`: a symplectic-Euler engine's velocities live
     /// half a step behind its positions.
     pub half_step_velocity: bool,
-    /// The plan's torque sampled at each step's start, or the discretisation-consistent
-    /// one (which also sets the start velocity: `half_step_velocity` is then unused).
+    /// The plan's torque sampled at each step's start, or (the default) the
+    /// discretisation-consistent one, which also sets the start velocity
+    /// (`half_step_velocity` is then unused). With explicit velocity-product forces the
+    /// consistent torque took walk's worst 0.2 s window from 7.5 to 3.7 mrad (README,
+    /// "The replay", session 29).
     pub feed_forward: FeedForward,
     /// Start the contact solve from the plan's forces (`sim::warm_start`) rather than
     /// from zero impulses.
@@ -39,7 +42,7 @@ impl Default for ReplaySettings {
         ReplaySettings {
             world: WorldSettings::default(),
             half_step_velocity: true,
-            feed_forward: FeedForward::Sampled,
+            feed_forward: FeedForward::Consistent,
             seed_contacts: true,
             tracking: None,
             fall_position: 0.5,
@@ -129,7 +132,8 @@ pub fn replay(
         let mut tau = current.tau.clone();
         if consistent {
             let tk = t0 + k as f64 * dt;
-            consistent_torque(reference, &mut ws_ff, tk, dt, &mut tau);
+            let implicit = settings.world.implicit_coriolis;
+            consistent_torque(reference, &mut ws_ff, tk, dt, implicit, &mut tau);
         }
         let mut feedback = vec![0.0; tau.len()];
         if let Some(pd) = settings.tracking {

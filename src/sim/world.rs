@@ -46,6 +46,16 @@ pub struct WorldSettings {
     /// no position correction, which a replay of at most a few seconds does not need.
     /// A positive frequency is at most `substeps / dt`, beyond which the solve rings.
     pub contact_frequency: f64,
+    /// Rapier's linearly implicit velocity-product forces in the multibody's velocity
+    /// update (`(M + h ∂c/∂v) a = τ − c`, its stock behaviour), or, by default, explicit
+    /// ones (`M a = τ − c(q, v)`: plain symplectic Euler in Rapier's coordinates, through
+    /// `vendor/rapier2d-f64`'s one patch). Rapier's implicit term is its own
+    /// approximation of `∂c/∂v`, with an energy guard that may switch it off when
+    /// `h·max|v| ≥ 1e-3`, so no feed-forward can follow it: a walker joint at 3 rad/s
+    /// gets up to 0.3 rad/s² of spurious acceleration in a step (1.5e-2 fed `c` at
+    /// `v + h a`), and walk's replay drifted 44 mrad in a window where the explicit
+    /// update drifts 0.1 (README, "The replay", session 29).
+    pub implicit_coriolis: bool,
     /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
     pub fixed_base: bool,
 }
@@ -58,6 +68,7 @@ impl Default for WorldSettings {
             pgs_iterations: 64,
             bias_friction: true,
             contact_frequency: 0.0,
+            implicit_coriolis: false,
             fixed_base: false,
         }
     }
@@ -291,6 +302,7 @@ impl World {
             // Rapier gives every multibody DoF a default damping of 0.1 (the free base
             // rotation included): an open-loop replay must have none.
             mb.damping_mut().fill(0.0);
+            mb.set_implicit_coriolis(settings.implicit_coriolis);
         }
         w
     }

@@ -261,31 +261,38 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
     );
     assert_eq!(w["replay"]["mode"], "open_loop");
 
-    // PD tracking is labelled and reports its effort.
-    let (code, stdout, _) = run(
-        &[
+    // PD tracking is labelled and reports its effort. Open-loop, the defaults replay
+    // this exact statics to round-off, so the comparison runs on soft 1 kHz contacts,
+    // whose sag the open-loop replay cannot recover from and tracking can.
+    let soft = |extra: &[&str]| {
+        let mut args = vec![
             "simulate",
             plan.to_str().unwrap(),
-            "--tracking",
-            "pd",
+            "--contact-frequency",
+            "1000",
             "--json",
             "-",
             "--quiet",
-        ],
-        &dir,
-    );
-    assert_eq!(code, 0);
-    let t: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = run(&args, &dir);
+        assert_eq!(code, 0, "stderr: {err}");
+        serde_json::from_str::<serde_json::Value>(&stdout).unwrap()
+    };
+    let open = soft(&[]);
+    let t = soft(&["--tracking", "pd"]);
     assert_eq!(t["replay"]["mode"], "pd_tracking");
     let ratio = t["metrics"]["feedback_ratio"].as_f64().unwrap();
     assert!(
         ratio > 0.0 && ratio < 0.5,
         "a consistent plan needs little feedback: {ratio}"
     );
+    let drift = |v: &serde_json::Value| v["metrics"]["base_position_drift"].as_f64().unwrap();
     assert!(
-        t["metrics"]["base_position_drift"].as_f64().unwrap()
-            < w["metrics"]["base_position_drift"].as_f64().unwrap(),
-        "tracking drifts less than open loop"
+        drift(&t) < drift(&open),
+        "tracking drifts less than open loop: {} against {}",
+        drift(&t),
+        drift(&open)
     );
 }
 

@@ -5,6 +5,7 @@ use crate::util::{robot, Rng};
 use multicontact::model::dynamics::{forward_dynamics, mass_matrix, momentum, rnea};
 use multicontact::model::kinematics::{forward_kinematics, forward_velocities, link_pose};
 use multicontact::model::{Model, Workspace};
+use multicontact::sim::feedforward::FeedForward;
 use multicontact::sim::world::{World, WorldSettings};
 
 fn world(m: &Model, settings: WorldSettings) -> World {
@@ -193,6 +194,55 @@ fn one_step_of_a_torque_pulse_matches_the_model() {
     }
 }
 
+/// One step of the fixed-base walker moving at joint rates up to 3 rad/s, fed the
+/// inverse dynamics of an acceleration at the step's start state. With explicit
+/// velocity-product forces (the default) Rapier's step is `M a = τ − c(q, v) − g`, the
+/// model's own dynamics, to round-off; Rapier's stock implicit form is its own
+/// approximation of `M a + c(q, v + h a) = τ − g`, which at these rates is off by up to
+/// 0.3 rad/s² (README, "The replay", session 29), and is asserted to differ so that the
+/// switch is seen to act.
+#[test]
+fn one_step_of_a_moving_chain_is_the_models_dynamics_with_explicit_coriolis() {
+    let m = robot("walker");
+    let (dof, n) = (m.dof(), m.n_joints());
+    let mut ws = Workspace::new(&m);
+    let mut rng = Rng::new(17);
+    let h = 1e-3;
+    for trial in 0..4 {
+        let (q, mut qd) = random_state(&m, &mut rng, 3.0);
+        qd[..3].fill(0.0);
+        let mut a = rng.vec(dof, 20.0);
+        a[..3].fill(0.0);
+        let mut d = vec![0.0; dof];
+        rnea(&m, &mut ws, &q, &qd, &a, &mut d);
+        let scale = a.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+        let mut errors = [0.0f64; 2];
+        for (k, implicit) in [false, true].into_iter().enumerate() {
+            let settings = WorldSettings {
+                dt: h,
+                fixed_base: true,
+                implicit_coriolis: implicit,
+                ..Default::default()
+            };
+            let mut w = world(&m, settings);
+            w.set_state(&q, &qd);
+            w.set_torques(&m, &d[3..]);
+            w.step();
+            let v = w.velocities();
+            errors[k] = (0..n).fold(0.0f64, |e, j| {
+                e.max(((v[3 + j] - qd[3 + j]) / h - a[3 + j]).abs())
+            }) / scale;
+        }
+        eprintln!(
+            "trial {trial}: relative acceleration error {:.2e} explicit, {:.2e} implicit",
+            errors[0], errors[1]
+        );
+        // Round-off: velocities of a few rad/s differenced over 1 ms lose ~1e-13 / 1e-3.
+        assert!(errors[0] < 1e-9, "explicit: {:e}", errors[0]);
+        assert!(errors[1] > 1e-5, "implicit: {:e}", errors[1]);
+    }
+}
+
 /// The walker standing still on its left foot: the initial guess of the balance fixture
 /// is a constant static posture holding itself with the statics' torques, a plan built
 /// by hand (no solver).
@@ -213,6 +263,9 @@ fn standing_still_holds(world: WorldSettings) {
     let p = problem.initial_guess(Init::Posture);
     let mut plan = ReplayPlan::default();
     plan.settings.world = world;
+    // Sampled torques, so that the ideal engine's yardstick runs beside every window;
+    // on exact statics they are the consistent ones to 1e-8 N m (the next test).
+    plan.settings.feed_forward = FeedForward::Sampled;
     let r = run_replays(&problem, &p, &plan, |_, _, _| {});
     let (dp, da, dj) = r.segment_drift();
     let slip = r.windows.iter().fold(0.0f64, |a, s| a.max(s.contacts.slip));
@@ -324,7 +377,7 @@ fn consistent_feed_forward_is_the_sampled_torque_to_first_order() {
         let mut r = Reference::new(&problem, &p);
         let t = 0.37;
         let want = r.sample(t).tau;
-        consistent_torque(&mut r, &mut ws, t, 1e-3, &mut tau);
+        consistent_torque(&mut r, &mut ws, t, 1e-3, false, &mut tau);
         for j in 0..n {
             assert!(
                 (tau[j] - want[j]).abs() < 1e-7,
@@ -335,7 +388,8 @@ fn consistent_feed_forward_is_the_sampled_torque_to_first_order() {
         }
     }
     // Swing the free leg and bend the stance knee: the difference from the sampled
-    // torque is O(h) (one-sided velocity, the engine's Coriolis at v⁺), so it halves
+    // torque is O(h) (the velocity a backward difference, as the engine's update sees
+    // it), so it halves
     // with h; a wrong base conversion or force correction leaves an O(1) part.
     let layout = &problem.map;
     let nc = layout.phases[0].spline.n_control();
@@ -350,7 +404,7 @@ fn consistent_feed_forward_is_the_sampled_torque_to_first_order() {
         for k in 1..20 {
             let t = 0.05 * k as f64;
             let want = r.sample(t).tau;
-            consistent_torque(&mut r, &mut ws, t, h, &mut tau);
+            consistent_torque(&mut r, &mut ws, t, h, false, &mut tau);
             for j in 0..n {
                 worst = worst.max((tau[j] - want[j]).abs());
             }
@@ -416,15 +470,18 @@ fn replays_on_several_threads_give_the_serial_results_in_order() {
                 let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
                 let mut s =
                     summarize_segment(&replay(&mut w, &mut r, a, b, &settings, false), None);
-                // And the ideal engine's yardstick of the same window.
-                s.ideal_engine = Some(multicontact::sim::ideal::replay_window(
-                    &mut r,
-                    a,
-                    b,
-                    settings.world.dt,
-                    multicontact::sim::ideal::Integrator::Engine,
-                    |_, _| {},
-                ));
+                // And the ideal engine's yardstick of the same window, which
+                // `run_replays` computes only for Rapier fed as it is fed.
+                if settings.feed_forward == FeedForward::Sampled {
+                    s.ideal_engine = Some(multicontact::sim::ideal::replay_window(
+                        &mut r,
+                        a,
+                        b,
+                        settings.world.dt,
+                        multicontact::sim::ideal::Integrator::Engine,
+                        |_, _| {},
+                    ));
+                }
                 s
             })
             .collect();
