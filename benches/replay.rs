@@ -4,7 +4,9 @@
 //! initial guess (replay speed does not depend on whether the plan converged; the
 //! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
 //! defaults (one substep, rigid contacts, 64 Gauss-Seidel sweeps started from the plan's
-//! forces, friction in the bias pass), at session 15's (1 kHz contacts, 16 sweeps), at
+//! forces, friction in the bias pass, explicit velocity-product forces, the consistent
+//! feed-forward), at session 28's (the same with Rapier's implicit velocity-product
+//! forces and the sampled torque), at session 15's (1 kHz contacts, 16 sweeps), at
 //! session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of those (1
 //! sweep, no bias friction), which the replay used until session 14. At the
 //! defaults it also times `run_replays`, the whole motion, windows and phases on one
@@ -23,7 +25,10 @@ use std::time::Instant;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let default = ReplaySettings::default();
-    let mut soft = default;
+    let mut s28 = default;
+    s28.world.implicit_coriolis = true;
+    s28.feed_forward = multicontact::sim::feedforward::FeedForward::Sampled;
+    let mut soft = s28;
     soft.world.contact_frequency = 1000.0;
     soft.world.pgs_iterations = 16;
     let mut two = soft;
@@ -45,7 +50,8 @@ fn main() {
     );
     for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
         [
-            (n, ("rigid", default)),
+            (n, ("default", default)),
+            (n, ("session 28", s28)),
             (n, ("1 kHz, 16", soft)),
             (n, ("2 substeps", two)),
             (n, ("2, Rapier's", rapier)),

@@ -24,7 +24,7 @@
 //! `J(χ_k) v⁺ = 0` where the plan has `O(h)`), not the integrator's order. The torques depend on the plan alone, never
 //! on the simulated state: the replay stays open-loop.
 
-use super::reference::Reference;
+use super::reference::{Reference, Sample};
 use super::world::{origin_velocity, rot};
 use crate::model::dynamics::rnea;
 use crate::model::kinematics::{cross, sub};
@@ -118,63 +118,103 @@ pub fn consistent_torque(
     let next = chi_at(reference, t + h);
     let sample = reference.sample(t);
     let m = &reference.scenario().model;
-    let now = engine_coordinates(m, &sample.q);
-    let n = now.len();
-    let a: Vec<f64> = (0..n)
-        .map(|i| (next[i] - 2.0 * now[i] + prev[i]) / (h * h))
-        .collect();
-    let v: Vec<f64> = if implicit_coriolis {
-        (0..n).map(|i| (next[i] - now[i]) / h).collect()
-    } else {
-        (0..n).map(|i| (now[i] - prev[i]) / h).collect()
+    let step = ConsistentStep {
+        prev: &prev,
+        sample: &sample,
+        next: &next,
+        h,
+        implicit_coriolis,
     };
-    // The base's conversion takes the velocity the engine's update sees too (its
-    // `ω × (ω × Rc)` term belongs to the same velocity-product forces).
-    let qd = model_velocity(m, &sample.q, &v);
-    let qdd = model_acceleration(m, &sample.q, &v, &a);
-    let mut d = vec![0.0; n];
-    rnea(m, ws, &sample.q, &qd, &qdd, &mut d);
+    step.torque(m, ws, tau);
+}
 
-    let pb = [sample.q[0], sample.q[1]];
-    let mut forces: Vec<[f64; 2]> = sample.points.iter().map(|p| p.force).collect();
-    if !forces.is_empty() {
-        // Base rows' residual with the discrete quantities, removed by the least-norm
-        // force change (its split between points is the plan's up to O(h)).
-        let mut r = [d[0], d[1], d[2]];
-        let mut ggt = [[0.0; 3]; 3];
-        for (pf, f) in sample.points.iter().zip(&forces) {
-            let arm = sub(pf.pos, pb);
-            r[0] -= f[0];
-            r[1] -= f[1];
-            r[2] -= cross(arm, *f);
-            // Columns of G for this point: (1, 0, −arm_y) and (0, 1, arm_x).
-            let cols = [[1.0, 0.0, -arm[1]], [0.0, 1.0, arm[0]]];
-            for col in cols {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        ggt[i][j] += col[i] * col[j];
+/// Engine coordinates `χ(t)` of the plan's sample `s` at `t`, for `ConsistentStep`.
+pub fn sample_coordinates(m: &Model, s: &Sample) -> Vec<f64> {
+    engine_coordinates(m, &s.q)
+}
+
+/// Engine coordinates `χ(t₀ − h)` of the step before a replay's first, for
+/// `ConsistentStep` (outside the plan's span, its Taylor extrapolation).
+pub fn coordinates_before(reference: &mut Reference, t0: f64, h: f64) -> Vec<f64> {
+    chi_at(reference, t0 - h)
+}
+
+/// What the consistent torque of the step `[t_k, t_k + h]` is computed from: a replay
+/// holds the plan's samples one step ahead, so each step costs one plan evaluation.
+pub struct ConsistentStep<'a> {
+    /// `χ_{k−1}`.
+    pub prev: &'a [f64],
+    /// The plan at `t_k`.
+    pub sample: &'a Sample,
+    /// `χ_{k+1}`.
+    pub next: &'a [f64],
+    pub h: f64,
+    pub implicit_coriolis: bool,
+}
+
+impl ConsistentStep<'_> {
+    /// The step's torque, written into `tau`.
+    pub fn torque(&self, m: &Model, ws: &mut Workspace<f64>, tau: &mut [f64]) {
+        let (prev, sample, next, h) = (self.prev, self.sample, self.next, self.h);
+        let implicit_coriolis = self.implicit_coriolis;
+        let now = engine_coordinates(m, &sample.q);
+        let n = now.len();
+        let a: Vec<f64> = (0..n)
+            .map(|i| (next[i] - 2.0 * now[i] + prev[i]) / (h * h))
+            .collect();
+        let v: Vec<f64> = if implicit_coriolis {
+            (0..n).map(|i| (next[i] - now[i]) / h).collect()
+        } else {
+            (0..n).map(|i| (now[i] - prev[i]) / h).collect()
+        };
+        // The base's conversion takes the velocity the engine's update sees too (its
+        // `ω × (ω × Rc)` term belongs to the same velocity-product forces).
+        let qd = model_velocity(m, &sample.q, &v);
+        let qdd = model_acceleration(m, &sample.q, &v, &a);
+        let mut d = vec![0.0; n];
+        rnea(m, ws, &sample.q, &qd, &qdd, &mut d);
+
+        let pb = [sample.q[0], sample.q[1]];
+        let mut forces: Vec<[f64; 2]> = sample.points.iter().map(|p| p.force).collect();
+        if !forces.is_empty() {
+            // Base rows' residual with the discrete quantities, removed by the least-norm
+            // force change (its split between points is the plan's up to O(h)).
+            let mut r = [d[0], d[1], d[2]];
+            let mut ggt = [[0.0; 3]; 3];
+            for (pf, f) in sample.points.iter().zip(&forces) {
+                let arm = sub(pf.pos, pb);
+                r[0] -= f[0];
+                r[1] -= f[1];
+                r[2] -= cross(arm, *f);
+                // Columns of G for this point: (1, 0, −arm_y) and (0, 1, arm_x).
+                let cols = [[1.0, 0.0, -arm[1]], [0.0, 1.0, arm[0]]];
+                for col in cols {
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            ggt[i][j] += col[i] * col[j];
+                        }
                     }
                 }
             }
+            // One point leaves G rank 2 (no moment about it): regularise the solve.
+            let eps = 1e-12 * (ggt[0][0] + ggt[1][1] + ggt[2][2]);
+            for (i, row) in ggt.iter_mut().enumerate() {
+                row[i] += eps;
+            }
+            let y = solve3(ggt, r);
+            for (pf, f) in sample.points.iter().zip(forces.iter_mut()) {
+                let arm = sub(pf.pos, pb);
+                f[0] += y[0] - arm[1] * y[2];
+                f[1] += y[1] + arm[0] * y[2];
+            }
         }
-        // One point leaves G rank 2 (no moment about it): regularise the solve.
-        let eps = 1e-12 * (ggt[0][0] + ggt[1][1] + ggt[2][2]);
-        for (i, row) in ggt.iter_mut().enumerate() {
-            row[i] += eps;
-        }
-        let y = solve3(ggt, r);
-        for (pf, f) in sample.points.iter().zip(forces.iter_mut()) {
-            let arm = sub(pf.pos, pb);
-            f[0] += y[0] - arm[1] * y[2];
-            f[1] += y[1] + arm[0] * y[2];
-        }
+        let points = sample
+            .points
+            .iter()
+            .zip(&forces)
+            .map(|(pf, f)| (pf.body, pf.pos, *f));
+        joint_torques(m, ws, &d, points, tau);
     }
-    let points = sample
-        .points
-        .iter()
-        .zip(&forces)
-        .map(|(pf, f)| (pf.body, pf.pos, *f));
-    joint_torques(m, ws, &d, points, tau);
 }
 
 #[cfg(test)]

@@ -2,7 +2,9 @@
 //! the plan's joint torques at every step, with no feedback of any kind (unless PD
 //! tracking is asked for, which is labelled as such everywhere).
 
-use super::feedforward::{consistent_torque, start_velocity, FeedForward};
+use super::feedforward::{
+    coordinates_before, sample_coordinates, start_velocity, ConsistentStep, FeedForward,
+};
 use super::reference::{Reference, Sample};
 use super::world::{SimContact, World, WorldSettings};
 use crate::metrics::step::{step_metrics, StanceTracker, StepMetrics};
@@ -128,12 +130,28 @@ pub fn replay(
     };
     let mut current: Sample = first;
     let (mut q, mut qd) = (current.q.clone(), qd0);
+    // The consistent torque needs χ one step back and one ahead: the sample ahead is
+    // the one the step's metrics compare with, so it is evaluated once, before the step.
+    let mut chi_prev = if consistent {
+        coordinates_before(reference, t0, dt)
+    } else {
+        Vec::new()
+    };
     for k in 0..n {
+        let t = t0 + (k + 1) as f64 * dt;
+        let next = reference.sample(t);
         let mut tau = current.tau.clone();
         if consistent {
-            let tk = t0 + k as f64 * dt;
-            let implicit = settings.world.implicit_coriolis;
-            consistent_torque(reference, &mut ws_ff, tk, dt, implicit, &mut tau);
+            let chi_next = sample_coordinates(model, &next);
+            let step = ConsistentStep {
+                prev: &chi_prev,
+                sample: &current,
+                next: &chi_next,
+                h: dt,
+                implicit_coriolis: settings.world.implicit_coriolis,
+            };
+            step.torque(model, &mut ws_ff, &mut tau);
+            chi_prev = sample_coordinates(model, &current);
         }
         let mut feedback = vec![0.0; tau.len()];
         if let Some(pd) = settings.tracking {
@@ -146,8 +164,7 @@ pub fn replay(
         }
         world.set_torques(model, &tau);
         world.step();
-        let t = t0 + (k + 1) as f64 * dt;
-        current = reference.sample(t);
+        current = next;
         q = world.positions();
         qd = world.velocities();
         let contacts = world.contacts();

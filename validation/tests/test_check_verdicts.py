@@ -53,7 +53,8 @@ def test_the_committed_file_parses():
     import check_verdicts
 
     known = check_verdicts.load_known(REPO / "validation" / "known_failures.toml")
-    assert known["walk"] == ["segment_joint_drift"]
+    # Walk passes since session 29: CI requires it to, so nothing may be listed for it.
+    assert "walk" not in known
 
 
 def test_bad_inputs_exit_2(tmp_path: Path):
