@@ -6,8 +6,9 @@
 //!
 //! `PLAN_BUDGET=SECONDS` caps each run's wall time (default 600; a run over it is
 //! reported `time_limit` with the violations where it stopped). `PLAN_MOTIONS=walk,climb`
-//! restricts the motions. Targets on the 2-core machine: each motion under 10 s, all
-//! nine runs under 60 s.
+//! restricts the motions: the rows of the others are kept from the table already in
+//! the file, each with the budget it ran under, so the nine can be run in parts.
+//! Targets on the 2-core machine: each motion under 10 s, all nine runs under 60 s.
 
 use multicontact::model::reach::warn_of_barred_swings;
 use multicontact::model::Scenario;
@@ -45,10 +46,20 @@ fn main() {
         );
         outcomes.push(o);
     }
-    let table = table(&outcomes, budget);
-    println!("{table}");
     let doc = root.join("docs/benchmarks.md");
     let text = std::fs::read_to_string(&doc).unwrap_or_default();
+    let mut rows: Vec<Row> = outcomes.iter().map(|o| Row::of(o, budget)).collect();
+    let kept = kept_rows(&text, &motions);
+    rows.extend(kept);
+    rows.sort_by_key(|r| {
+        let m = MOTIONS
+            .iter()
+            .position(|&m| m == r.motion)
+            .unwrap_or(MOTIONS.len());
+        (m, r.case.clone())
+    });
+    let table = table(&rows);
+    println!("{table}");
     let new = match (text.find(BEGIN), text.find(END)) {
         (Some(a), Some(b)) if a < b => {
             format!("{}{BEGIN}\n{table}{}", &text[..a], &text[b..])
@@ -67,24 +78,21 @@ fn sci(x: f64) -> String {
     }
 }
 
-fn table(outcomes: &[Outcome], budget: f64) -> String {
-    let mut s = String::new();
-    let total: f64 = outcomes.iter().map(|o| o.seconds).sum();
-    let _ = writeln!(
-        s,
-        "`cargo bench --bench planning` (release, both cores), budget {budget:.0} s per run; \
-         the scenarios' settings (degree 7) with case and torque cost set as Table IV.\n"
-    );
-    s.push_str(
-        "| motion | case | status | iterations | seconds | cost (N² m² s) | inequality violation (dense, own units) | closure (dense) m / rad | paper Table IV: iterations / CPU / status / cost |\n",
-    );
-    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-    for o in outcomes {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {:.1} | {} | {} | {} / {} | {} |",
-            o.run.motion,
-            o.run.label,
+/// One line of the table: a run of this invocation, or one kept from the file.
+struct Row {
+    motion: String,
+    case: String,
+    /// Everything after the motion and case cells, as written.
+    cells: String,
+    seconds: f64,
+    converged: bool,
+}
+
+impl Row {
+    fn of(o: &Outcome, budget: f64) -> Row {
+        let cells = format!(
+            "{:.0} | {} | {} | {:.1} | {} | {} | {} / {} | {} |",
+            budget,
             o.error.as_deref().unwrap_or(&o.status),
             o.iterations,
             o.seconds,
@@ -94,13 +102,74 @@ fn table(outcomes: &[Outcome], budget: f64) -> String {
             sci(o.closure_angle),
             o.run.paper
         );
+        Row {
+            motion: o.run.motion.to_string(),
+            case: o.run.label.to_string(),
+            cells,
+            seconds: o.seconds,
+            converged: o.status == "converged",
+        }
     }
-    let converged = outcomes.iter().filter(|o| o.status == "converged").count();
+}
+
+const HEADER: &str = "| motion | case | budget (s) | status | iterations | seconds | cost (N² m² s) | inequality violation (dense, own units) | closure (dense) m / rad | paper Table IV: iterations / CPU / status / cost |";
+
+/// The rows of the table in `text` whose motion this invocation did not run (only from a
+/// table with this header: an older layout is not merged).
+fn kept_rows(text: &str, ran: &[String]) -> Vec<Row> {
+    let (Some(a), Some(b)) = (text.find(BEGIN), text.find(END)) else {
+        return Vec::new();
+    };
+    if a > b || !text[a..b].contains(HEADER) {
+        return Vec::new();
+    }
+    text[a..b]
+        .lines()
+        .filter_map(|line| {
+            let cells: Vec<&str> = line
+                .trim()
+                .trim_matches('|')
+                .split(" | ")
+                .map(str::trim)
+                .collect();
+            if cells.len() < 10 || cells[0] == "motion" || cells[0].starts_with("---") {
+                return None;
+            }
+            let motion = cells[0].to_string();
+            if ran.contains(&motion) {
+                return None;
+            }
+            Some(Row {
+                case: cells[1].to_string(),
+                cells: format!("{} |", cells[2..].join(" | ")),
+                seconds: cells[5].parse().ok()?,
+                converged: cells[3] == "converged",
+                motion,
+            })
+        })
+        .collect()
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let total: f64 = rows.iter().map(|r| r.seconds).sum();
+    let _ = writeln!(
+        s,
+        "`cargo bench --bench planning` (release, both cores), each run capped at its \
+         budget; the scenarios' settings (degree 7) with case and torque cost set as Table IV.\n"
+    );
+    s.push_str(HEADER);
+    s.push('\n');
+    s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for r in rows {
+        let _ = writeln!(s, "| {} | {} | {}", r.motion, r.case, r.cells);
+    }
+    let converged = rows.iter().filter(|r| r.converged).count();
     let _ = writeln!(
         s,
         "\n{converged} of {} runs converged; all runs together {total:.0} s (target 60 s; each \
          motion's target 10 s).\n",
-        outcomes.len()
+        rows.len()
     );
     s
 }

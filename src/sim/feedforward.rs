@@ -21,8 +21,8 @@
 //! multibody acts (with explicit `c`; Rapier's implicit term is its own approximation
 //! of `∂c/∂v`, so `v⁺` meets it only to first order); what it still misses is the
 //! plan's inconsistency with physics and the contacts' velocity-level rows (which hold
-//! `J(χ_k) v⁺ = 0` where the plan has `O(h)`), not the integrator's order. The torques depend on the plan alone, never
-//! on the simulated state: the replay stays open-loop.
+//! `J(χ_k) v⁺ = 0` where the plan has `O(h)`), not the integrator's order. The torques
+//! depend on the plan alone, never on the simulated state: the replay stays open-loop.
 
 use super::reference::{Reference, Sample};
 use super::world::{origin_velocity, rot};

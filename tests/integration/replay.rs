@@ -237,10 +237,88 @@ fn one_step_of_a_moving_chain_is_the_models_dynamics_with_explicit_coriolis() {
             "trial {trial}: relative acceleration error {:.2e} explicit, {:.2e} implicit",
             errors[0], errors[1]
         );
-        // Round-off: velocities of a few rad/s differenced over 1 ms lose ~1e-13 / 1e-3.
-        assert!(errors[0] < 1e-9, "explicit: {:e}", errors[0]);
+        // Round-off: velocities of a few rad/s differenced over 1 ms keep ~1e-15 / 1e-3
+        // of 20 rad/s² (measured 8e-15 to 1.2e-14 relative).
+        assert!(errors[0] < 1e-11, "explicit: {:e}", errors[0]);
         assert!(errors[1] > 1e-5, "implicit: {:e}", errors[1]);
     }
+}
+
+/// The consistent feed-forward of a prescribed joint motion (the walker, base pinned, no
+/// contact, joints at up to 3 rad/s) against Rapier over 0.2 s. With explicit
+/// velocity-product forces Rapier's step is symplectic Euler in its coordinates, which the
+/// consistent torque inverts exactly, so every sample is met to round-off; with Rapier's
+/// stock implicit forces (and the torque's `v⁺` variant for them) the joints end about
+/// 1.5e-3 rad off (`examples/integrator_check`: 1.46e-3).
+#[test]
+fn the_consistent_torque_meets_every_sample_of_a_free_multibody_motion() {
+    use multicontact::sim::feedforward::{sample_coordinates, ConsistentStep};
+    use multicontact::sim::reference::Sample;
+    let m = robot("walker");
+    let (dof, nj) = (m.dof(), m.n_joints());
+    let h = 1e-3;
+    let sample = |t: f64| {
+        let mut q = vec![0.0; dof];
+        q[1] = 1.0;
+        for j in 0..nj {
+            let w = 6.0 + 2.0 * j as f64;
+            q[3 + j] = 0.2 * (j as f64 - 2.5) / 3.0 + 3.0 / w * (w * t + 0.7 * j as f64).sin();
+        }
+        Sample {
+            t,
+            phase: 0,
+            q,
+            qd: vec![0.0; dof],
+            qdd: vec![0.0; dof],
+            tau: vec![0.0; nj],
+            points: Vec::new(),
+        }
+    };
+    let mut ws = Workspace::new(&m);
+    let mut worst = [0.0f64; 2];
+    for (k, implicit) in [false, true].into_iter().enumerate() {
+        let settings = WorldSettings {
+            dt: h,
+            fixed_base: true,
+            implicit_coriolis: implicit,
+            ..Default::default()
+        };
+        let mut w = world(&m, settings);
+        let (s0, sb) = (sample(0.0), sample(-h));
+        let v0: Vec<f64> = (0..dof).map(|i| (s0.q[i] - sb.q[i]) / h).collect();
+        w.set_state(&s0.q, &v0);
+        let mut prev = sample_coordinates(&m, &sb);
+        let mut now = s0;
+        let mut tau = vec![0.0; nj];
+        for step in 0..200 {
+            let next = sample((step + 1) as f64 * h);
+            let chi_next = sample_coordinates(&m, &next);
+            ConsistentStep {
+                prev: &prev,
+                sample: &now,
+                next: &chi_next,
+                h,
+                implicit_coriolis: implicit,
+            }
+            .torque(&m, &mut ws, &mut tau);
+            w.set_torques(&m, &tau);
+            w.step();
+            let q = w.positions();
+            for j in 0..nj {
+                worst[k] = worst[k].max((q[3 + j] - next.q[3 + j]).abs());
+            }
+            prev = sample_coordinates(&m, &now);
+            now = next;
+        }
+    }
+    eprintln!(
+        "consistent torque, free multibody over 0.2 s: {:.2e} rad explicit, {:.2e} implicit",
+        worst[0], worst[1]
+    );
+    // Round-off: 200 steps of coordinates near 1 rad, each update exact to ~1e-16
+    // (measured 1.1e-16 rad).
+    assert!(worst[0] < 1e-12, "explicit: {:e}", worst[0]);
+    assert!(worst[1] > 1e-4, "implicit: {:e}", worst[1]);
 }
 
 /// The walker standing still on its left foot: the initial guess of the balance fixture
