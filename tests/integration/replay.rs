@@ -12,6 +12,18 @@ fn world(m: &Model, settings: WorldSettings) -> World {
     World::new(m, &[], 1.0, settings)
 }
 
+/// A world of `m` with its base pinned (no surfaces), stepping `h`, with Rapier's
+/// implicit velocity-product forces or the replay's explicit ones.
+fn pinned_world(m: &Model, h: f64, implicit_coriolis: bool) -> World {
+    let settings = WorldSettings {
+        dt: h,
+        fixed_base: true,
+        implicit_coriolis,
+        ..Default::default()
+    };
+    world(m, settings)
+}
+
 fn random_state(m: &Model, rng: &mut Rng, speed: f64) -> (Vec<f64>, Vec<f64>) {
     let mut q = rng.vec(m.dof(), 0.8);
     q[0] += 0.3;
@@ -218,13 +230,7 @@ fn one_step_of_a_moving_chain_is_the_models_dynamics_with_explicit_coriolis() {
         let scale = a.iter().fold(0.0f64, |s, x| s.max(x.abs()));
         let mut errors = [0.0f64; 2];
         for (k, implicit) in [false, true].into_iter().enumerate() {
-            let settings = WorldSettings {
-                dt: h,
-                fixed_base: true,
-                implicit_coriolis: implicit,
-                ..Default::default()
-            };
-            let mut w = world(&m, settings);
+            let mut w = pinned_world(&m, h, implicit);
             w.set_state(&q, &qd);
             w.set_torques(&m, &d[3..]);
             w.step();
@@ -277,13 +283,7 @@ fn the_consistent_torque_meets_every_sample_of_a_free_multibody_motion() {
     let mut ws = Workspace::new(&m);
     let mut worst = [0.0f64; 2];
     for (k, implicit) in [false, true].into_iter().enumerate() {
-        let settings = WorldSettings {
-            dt: h,
-            fixed_base: true,
-            implicit_coriolis: implicit,
-            ..Default::default()
-        };
-        let mut w = world(&m, settings);
+        let mut w = pinned_world(&m, h, implicit);
         let (s0, sb) = (sample(0.0), sample(-h));
         let v0: Vec<f64> = (0..dof).map(|i| (s0.q[i] - sb.q[i]) / h).collect();
         w.set_state(&s0.q, &v0);
