@@ -5,7 +5,10 @@
 //! `--feed-forward consistent` (inverse dynamics at the sample with the forward
 //! difference as velocity and the second difference as acceleration, backward-difference
 //! start), or (c) the same with the backward difference as velocity. Prints the largest
-//! joint error over 0.2 s. `integrator_check DT SPEED one|one-vplus`: one step's
+//! joint error over 0.2 s. The world has the replay's default explicit velocity-product
+//! forces (session 29), for which (c) is the consistent torque and meets every sample to
+//! round-off; `MULTICONTACT_IMPLICIT_CORIOLIS=1` gives stock Rapier's implicit ones,
+//! which (b) was written for (1.46e-3 rad at 3 rad/s, 1 ms). `integrator_check DT SPEED one|one-vplus`: one step's
 //! acceleration error per joint instead.
 use multicontact::model::dynamics::rnea;
 use multicontact::model::{Model, Workspace};
@@ -37,10 +40,12 @@ fn main() {
         }
         out
     };
+    let implicit_coriolis = std::env::var_os("MULTICONTACT_IMPLICIT_CORIOLIS").is_some();
     let settings = WorldSettings {
         dt: h,
         substeps: 1,
         fixed_base: true,
+        implicit_coriolis,
         ..Default::default()
     };
     let mut ws = Workspace::<f64>::new(&m);
