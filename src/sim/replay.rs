@@ -132,10 +132,13 @@ pub fn replay(
     let (mut q, mut qd) = (current.q.clone(), qd0);
     // The consistent torque needs χ one step back and one ahead: the sample ahead is
     // the one the step's metrics compare with, so it is evaluated once, before the step.
-    let mut chi_prev = if consistent {
-        coordinates_before(reference, t0, dt)
+    let (mut chi_prev, mut chi_now) = if consistent {
+        (
+            coordinates_before(reference, t0, dt),
+            sample_coordinates(model, &current),
+        )
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     for k in 0..n {
         let t = t0 + (k + 1) as f64 * dt;
@@ -151,7 +154,7 @@ pub fn replay(
                 implicit_coriolis: settings.world.implicit_coriolis,
             };
             step.torque(model, &mut ws_ff, &mut tau);
-            chi_prev = sample_coordinates(model, &current);
+            chi_prev = std::mem::replace(&mut chi_now, chi_next);
         }
         let mut feedback = vec![0.0; tau.len()];
         if let Some(pd) = settings.tracking {
