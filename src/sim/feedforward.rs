@@ -51,7 +51,7 @@ impl FeedForward {
 
 /// Rapier's coordinates of model configuration `q`: the base's centre of mass instead
 /// of its frame origin.
-fn engine_coordinates(m: &Model, q: &[f64]) -> Vec<f64> {
+pub fn engine_coordinates(m: &Model, q: &[f64]) -> Vec<f64> {
     let c = rot(q[2], m.links[m.base].com);
     let mut chi = q.to_vec();
     chi[0] += c[0];
@@ -62,7 +62,7 @@ fn engine_coordinates(m: &Model, q: &[f64]) -> Vec<f64> {
 /// The plan's configuration at `t` in engine coordinates; outside the plan's span, its
 /// second-order Taylor extrapolation from the nearer end (only the first and last steps
 /// look there).
-fn chi_at(reference: &mut Reference, t: f64) -> Vec<f64> {
+pub fn chi_at(reference: &mut Reference, t: f64) -> Vec<f64> {
     let end = reference.duration();
     let tb = t.clamp(0.0, end);
     let s = reference.sample(tb);
@@ -126,17 +126,6 @@ pub fn consistent_torque(
         implicit_coriolis,
     };
     step.torque(m, ws, tau);
-}
-
-/// Engine coordinates `χ(t)` of the plan's sample `s` at `t`, for `ConsistentStep`.
-pub fn sample_coordinates(m: &Model, s: &Sample) -> Vec<f64> {
-    engine_coordinates(m, &s.q)
-}
-
-/// Engine coordinates `χ(t₀ − h)` of the step before a replay's first, for
-/// `ConsistentStep` (outside the plan's span, its Taylor extrapolation).
-pub fn coordinates_before(reference: &mut Reference, t0: f64, h: f64) -> Vec<f64> {
-    chi_at(reference, t0 - h)
 }
 
 /// What the consistent torque of the step `[t_k, t_k + h]` is computed from: a replay

@@ -2,9 +2,7 @@
 //! the plan's joint torques at every step, with no feedback of any kind (unless PD
 //! tracking is asked for, which is labelled as such everywhere).
 
-use super::feedforward::{
-    coordinates_before, sample_coordinates, start_velocity, ConsistentStep, FeedForward,
-};
+use super::feedforward::{chi_at, engine_coordinates, start_velocity, ConsistentStep, FeedForward};
 use super::reference::{Reference, Sample};
 use super::world::{SimContact, World, WorldSettings};
 use crate::metrics::step::{step_metrics, StanceTracker, StepMetrics};
@@ -134,8 +132,8 @@ pub fn replay(
     // the one the step's metrics compare with, so it is evaluated once, before the step.
     let (mut chi_prev, mut chi_now) = if consistent {
         (
-            coordinates_before(reference, t0, dt),
-            sample_coordinates(model, &current),
+            chi_at(reference, t0 - dt),
+            engine_coordinates(model, &current.q),
         )
     } else {
         (Vec::new(), Vec::new())
@@ -145,7 +143,7 @@ pub fn replay(
         let next = reference.sample(t);
         let mut tau = current.tau.clone();
         if consistent {
-            let chi_next = sample_coordinates(model, &next);
+            let chi_next = engine_coordinates(model, &next.q);
             let step = ConsistentStep {
                 prev: &chi_prev,
                 sample: &current,

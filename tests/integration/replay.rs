@@ -258,7 +258,7 @@ fn one_step_of_a_moving_chain_is_the_models_dynamics_with_explicit_coriolis() {
 /// 1.5e-3 rad off (`examples/integrator_check`: 1.46e-3).
 #[test]
 fn the_consistent_torque_meets_every_sample_of_a_free_multibody_motion() {
-    use multicontact::sim::feedforward::{sample_coordinates, ConsistentStep};
+    use multicontact::sim::feedforward::{engine_coordinates, ConsistentStep};
     use multicontact::sim::reference::Sample;
     let m = robot("walker");
     let (dof, nj) = (m.dof(), m.n_joints());
@@ -287,12 +287,12 @@ fn the_consistent_torque_meets_every_sample_of_a_free_multibody_motion() {
         let (s0, sb) = (sample(0.0), sample(-h));
         let v0: Vec<f64> = (0..dof).map(|i| (s0.q[i] - sb.q[i]) / h).collect();
         w.set_state(&s0.q, &v0);
-        let mut prev = sample_coordinates(&m, &sb);
+        let mut prev = engine_coordinates(&m, &sb.q);
         let mut now = s0;
         let mut tau = vec![0.0; nj];
         for step in 0..200 {
             let next = sample((step + 1) as f64 * h);
-            let chi_next = sample_coordinates(&m, &next);
+            let chi_next = engine_coordinates(&m, &next.q);
             ConsistentStep {
                 prev: &prev,
                 sample: &now,
@@ -307,7 +307,7 @@ fn the_consistent_torque_meets_every_sample_of_a_free_multibody_motion() {
             for j in 0..nj {
                 worst[k] = worst[k].max((q[3 + j] - next.q[3 + j]).abs());
             }
-            prev = sample_coordinates(&m, &now);
+            prev = engine_coordinates(&m, &now.q);
             now = next;
         }
     }
