@@ -52,28 +52,53 @@ fn benchmark_scenarios_are_reachable() {
     }
     let mass = s[2]["mass"].as_f64().unwrap();
     assert!((45.0..=60.0).contains(&mass), "walker mass {mass}");
-    // Every phase of every scenario is reachable, but cartwheel's swing cannot join its
-    // neighbours' postures (README, "The cartwheel"); walk's and climb's can.
-    for (i, got) in s.iter().enumerate() {
+    // Every swing of every benchmark joins its neighbours' postures: cartwheel's since it
+    // lands the foot after a full turn (README, "The cartwheel").
+    for got in s {
         for (k, p) in got["phase_details"].as_array().unwrap().iter().enumerate() {
             let barred = &p["barred_swing"];
-            if i == 0 && k == 1 {
-                let band = barred["band"].as_array().expect("cartwheel's swing barred");
-                let (a, b) = (band[0].as_f64().unwrap(), band[1].as_f64().unwrap());
-                assert!(-0.8 < a && a <= b && b < -0.4, "barred band {a} to {b}");
-                let other = barred["other_way"]["band"].as_array().unwrap();
-                assert!(
-                    other[0].as_f64().unwrap() < -4.0,
-                    "the other way round: {other:?}"
-                );
-            } else {
-                assert!(barred.is_null(), "{}: phase {k}: {barred}", got["scenario"]);
-            }
+            assert!(barred.is_null(), "{}: phase {k}: {barred}", got["scenario"]);
+        }
+    }
+    assert!(!err.contains("warning:"), "stderr: {err}");
+}
+
+/// Session 22's cartwheel lands the right foot at angle 0, so its swing must bring the
+/// torso upright over the hand, where no posture clears the ground; the other way round
+/// (through the handstand) ends where the leg cannot reach the foot's angle.
+#[test]
+fn a_swing_that_cannot_join_its_neighbours_postures_is_warned_of() {
+    let (code, out, err) = run(
+        &[
+            "check",
+            "tests/fixtures/cartwheel_back.toml",
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &repo(),
+    );
+    assert_eq!(code, 0, "a warning, not an error: {err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON summary");
+    let details = v["scenarios"][0]["phase_details"].as_array().unwrap();
+    for (k, p) in details.iter().enumerate() {
+        let barred = &p["barred_swing"];
+        if k == 1 {
+            let band = barred["band"].as_array().expect("the swing barred");
+            let (a, b) = (band[0].as_f64().unwrap(), band[1].as_f64().unwrap());
+            assert!(-0.8 < a && a <= b && b < -0.4, "barred band {a} to {b}");
+            let other = barred["other_way"]["band"].as_array().unwrap();
+            assert!(
+                other[0].as_f64().unwrap() < -4.0,
+                "the other way round: {other:?}"
+            );
+        } else {
+            assert!(barred.is_null(), "phase {k}: {barred}");
         }
     }
     assert_eq!(err.matches("warning:").count(), 1, "stderr: {err}");
     assert!(
-        err.contains("scenarios/cartwheel.toml: phases[1].stances: on right_hand alone"),
+        err.contains("tests/fixtures/cartwheel_back.toml: phases[1].stances: on right_hand alone"),
         "{err}"
     );
 }

@@ -1212,8 +1212,9 @@ fn friction_margin_narrows_the_planned_cone() {
     assert!(pairs > 100, "only {pairs} friction pairs checked");
 }
 
-/// Why `cartwheel` has no solution with the climber as modelled (README, "The
-/// cartwheel"). Near a base angle of −0.6 on the right hand alone the shoulder is at most
+/// Why session 22's cartwheel (`tests/fixtures/cartwheel_back.toml`, the foot landing
+/// at angle 0) has no solution (README, "The cartwheel"): its swing must pass the torso
+/// upright over the hand. Near a base angle of −0.6 on the right hand alone the shoulder is at most
 /// an arm's length (0.59 m) above the hand and the pelvis 0.2 m above the ground, and
 /// legs that flex at most 1.9 rad at the hip or extend 0.5 rad point at least 0.27 rad
 /// below the horizontal: the feet are in the ground whatever the other joints do. No
@@ -1222,7 +1223,7 @@ fn friction_margin_narrows_the_planned_cone() {
 #[test]
 fn cartwheels_swing_passes_a_base_angle_where_no_posture_clears_the_ground() {
     use multicontact::model::reach::{posture_at_angle, Starts};
-    let sc = Scenario::load(&repo().join("scenarios/cartwheel.toml")).unwrap();
+    let sc = Scenario::load(&repo().join("tests/fixtures/cartwheel_back.toml")).unwrap();
     let swing = &sc.phases[1];
     assert_eq!(
         swing.stances.len(),
