@@ -142,6 +142,7 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
         "status": r.status().name(),
         "ended": super::ended(),
         "iterations": r.solve.iterations,
+        "restarts": r.solve.restarts,
         "seconds": r.solve.seconds,
         "cost": r.solve.cost,
         "init": r.init,
@@ -189,8 +190,13 @@ fn print_summary(r: &PlanResult, out: &Path) {
     } else {
         r.status().name().to_string()
     };
+    let restarts = match r.solve.restarts {
+        0 => String::new(),
+        1 => " (1 restart)".to_string(),
+        k => format!(" ({k} restarts)"),
+    };
     println!(
-        "{}: {} after {} iterations in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
+        "{}: {} after {} iterations{restarts} in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
         sc.name, status, r.solve.iterations, r.solve.seconds, r.solve.cost, v.duration
     );
     println!(

@@ -36,6 +36,7 @@ mod filter;
 mod kkt;
 mod newton;
 pub mod qp;
+mod restart;
 mod restore;
 mod screen;
 mod steering;
@@ -47,6 +48,7 @@ use curvature::*;
 use filter::*;
 use newton::*;
 use qp::Qp;
+pub use restart::{solve, MAX_RESTARTS, RESTART_AFTER};
 use restore::*;
 use screen::*;
 use std::ops::Range;
@@ -187,6 +189,10 @@ pub struct Settings {
     /// and converged `step` left 5.4e-6 N; a plan is to hold its inequalities to 1e-6
     /// in their own units.
     pub polish_tol: f64,
+    /// Iterations on the computed curvature without the best stationarity halving
+    /// after which the solve restarts from its current point (see `restart`; None:
+    /// never).
+    pub restart_after: Option<usize>,
 }
 
 impl Default for Settings {
@@ -209,6 +215,7 @@ impl Default for Settings {
             active_set_newton: true,
             newton_correction: true,
             polish_tol: 1e-10,
+            restart_after: Some(RESTART_AFTER),
         }
     }
 }
@@ -246,6 +253,8 @@ pub struct SolveResult {
     pub jacobian_nonzeros: usize,
     /// Whether `Settings::deadline` stopped the solve.
     pub timed_out: bool,
+    /// How often the solve restarted after stalling (see `restart`).
+    pub restarts: usize,
 }
 
 struct Point {
@@ -279,13 +288,14 @@ fn penalty_sum<N: Nlp>(nlp: &N, gs: &[f64]) -> f64 {
 }
 
 /// Solves `nlp` from `x0`; `progress` sees every iteration (and may stop the solve by
-/// returning false).
-pub fn solve<N: Nlp>(
+/// returning false). Also says whether it stopped early to be restarted (see
+/// `Settings::restart_after`), in which case the point is returned unpolished.
+fn solve_once<N: Nlp>(
     nlp: &N,
     x0: &[f64],
     st: &Settings,
     mut progress: impl FnMut(&Iteration) -> bool,
-) -> SolveResult {
+) -> (SolveResult, bool) {
     let start = Instant::now();
     let n = nlp.n();
     let m = nlp.m();
@@ -322,7 +332,7 @@ pub fn solve<N: Nlp>(
     let mut iterations = 0;
     let finite = |p: &Point| p.ev.f.is_finite() && p.gs.iter().all(|g| g.is_finite());
     if !finite(&cur) {
-        return finish(nlp, cur, Status::Failed, 0, start, history);
+        return (finish(nlp, cur, Status::Failed, 0, start, history), false);
     }
     use clarabel::solver::SolverStatus as S;
     let mut stalled = 0;
@@ -379,6 +389,9 @@ pub fn solve<N: Nlp>(
         .unwrap_or(TOLERATED)
         * st.feasibility_tol;
     let mut timed_out = false;
+    // The best stationarity on the computed curvature, and when it last halved.
+    let (mut best_stationarity, mut best_at) = (f64::INFINITY, 0);
+    let mut stuck = false;
     // How far the Newton step on the active set may reach, in lengths of the QP's step.
     let mut newton_reach = NEWTON_REACH_START;
     // `MULTICONTACT_NEWTON=0` / `=1` turns the Newton step off or on, for comparing runs.
@@ -557,6 +570,17 @@ pub fn solve<N: Nlp>(
                 if s <= st.stationarity_tol {
                     (stationarity, complementarity) = (s, 0.0);
                 }
+            }
+        }
+        if computed_curvature {
+            if stationarity < 0.5 * best_stationarity {
+                (best_stationarity, best_at) = (stationarity, it);
+            }
+            if st.restart_after.is_some_and(|w| it - best_at >= w) {
+                stuck = true;
+                // This iteration takes no step: the restart's first one does.
+                iterations = it;
+                break;
             }
         }
         let model_size = pred.abs() + mu * map.slack_sum(&sol.x);
@@ -1082,7 +1106,7 @@ pub fn solve<N: Nlp>(
             }
         }
     }
-    if violation(nlp, &cur.gs) > st.polish_tol && !timed_out {
+    if violation(nlp, &cur.gs) > st.polish_tol && !timed_out && !stuck {
         // Projected onto the constraints, so that the plan a user gets holds its rows
         // whenever a nearby point does: stopped short of a KKT point, the filter lets
         // iterates run slightly infeasible; converged, they hold to `feasibility_tol`
@@ -1093,7 +1117,7 @@ pub fn solve<N: Nlp>(
     }
     let mut result = finish(nlp, cur, status, iterations, start, history);
     result.timed_out = timed_out;
-    result
+    (result, stuck)
 }
 
 /// `max |dᵢ| / scaleᵢ`: a step's length in units of the trust region.
@@ -1177,6 +1201,7 @@ fn finish<N: Nlp>(
         violated,
         history,
         timed_out: false,
+        restarts: 0,
     }
 }
 

@@ -204,6 +204,98 @@ fn computed_curvature_solves_hock_schittkowski_71() {
     );
 }
 
+/// `min x² + y² − 2k xy` on `x = 1`, whose minimum is y = k: the Lagrangian's curvature
+/// has the eigenvalues 2 ± 2k, and with the negative one clipped (no augmentation, no
+/// Newton step) the model's curvature along y is 1 + k against the reduced 2, so each
+/// step removes only 2/(1 + k) of y's error: a stall, as the clipped curvature made one
+/// on the cartwheel (see `restart`).
+struct StiffSaddle(f64);
+
+impl Nlp for StiffSaddle {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y, k) = (v[0], v[1], self.0);
+        NlpEval {
+            f: x * x + y * y - 2.0 * k * x * y,
+            grad: vec![2.0 * x - 2.0 * k * y, 2.0 * y - 2.0 * k * x],
+            g: vec![x - 1.0],
+            jac: vec![(0, 0, 1.0)],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
+        let k = self.0;
+        Some(vec![vec![2.0, -2.0 * k, -2.0 * k, 2.0]])
+    }
+}
+
+/// A stalled solve restarts (at most `MAX_RESTARTS` times), still converges, and reads
+/// as one solve: its iterations numbered and timed on across restarts, in the history
+/// and in what `progress` sees. With restarts off it never restarts.
+#[test]
+fn a_stalled_solve_restarts_and_reads_as_one_solve() {
+    let run = |restart_after: Option<usize>| {
+        let st = Settings {
+            max_iterations: 1000,
+            curvature_window: Some(0),
+            initial_radius: 50.0,
+            max_radius: 100.0,
+            augment_curvature: false,
+            active_set_newton: false,
+            restart_after,
+            ..Default::default()
+        };
+        let mut seen = Vec::new();
+        let r = solve(&StiffSaddle(30.0), &[1.0, 0.0], &st, |it| {
+            seen.push((it.iteration, it.seconds));
+            true
+        });
+        assert_converged(&r);
+        assert!((r.x[1] - 30.0).abs() < 1e-3, "{:?}", r.x);
+        (r, seen)
+    };
+    let (plain, _) = run(None);
+    assert_eq!(plain.restarts, 0);
+    // Each step removes 2/31 of the error: the stationarity halves only every 10
+    // iterations, so with a window of 5 the solve restarts as often as it may.
+    let (r, seen) = run(Some(5));
+    assert_eq!(
+        r.restarts, MAX_RESTARTS,
+        "after {} iterations",
+        r.iterations
+    );
+    assert_eq!(r.history.len(), r.iterations);
+    assert_eq!(seen.len(), r.iterations);
+    for (k, (h, s)) in r.history.iter().zip(&seen).enumerate() {
+        assert_eq!(h.iteration, k, "history numbered across restarts");
+        assert_eq!(s.0, k, "progress numbered across restarts");
+    }
+    assert!(
+        seen.windows(2).all(|w| w[1].1 >= w[0].1),
+        "time runs on across restarts: {seen:?}"
+    );
+}
+
 /// min |A x − b|² s.t. x₀ + x₁ + x₂ = 1, x ≥ 0 (a Gauss-Newton cost, exact Hessian).
 struct Cls;
 

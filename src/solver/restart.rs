@@ -1,0 +1,76 @@
+//! Restarting a solve that has stalled on the computed curvature.
+//!
+//! The computed curvature is convexified and clipped block by block, and where the
+//! clipped share is large the model is much stiffer than the Lagrangian along the steps:
+//! on session 30's cartwheel (case 3) 12 times (model 1.7e-5 against 1.4e-6 unclipped),
+//! and the steps shrank to 1e-3 with a predicted decrease of 3e-8 per iteration. Its
+//! stationarity fell only from 1.2e-3 to 5.2e-4 in 360 iterations. The same point
+//! warm-started (fresh BFGS blocks until the cost stalls, penalty, region and filter at
+//! their initial values) converged in 110 iterations: after 20 BFGS steps the computed
+//! curvature was 1.3 times the unclipped one. A restart does exactly that, from within
+//! the solve, once the best stationarity with the computed curvature has not halved for
+//! [`RESTART_AFTER`] iterations.
+
+use super::{solve_once, Iteration, Nlp, Settings, SolveResult, Status};
+use std::time::Instant;
+
+/// Iterations on the computed curvature without the best stationarity halving after
+/// which the solve restarts (`Settings::restart_after`'s default). Walk's cold solve
+/// converges in 300 iterations with the computed curvature from iteration 138; the stuck
+/// cartwheel run would have restarted at iteration 336.
+pub const RESTART_AFTER: usize = 100;
+
+/// Restarts per solve at most: each costs the BFGS iterations before the computed
+/// curvature returns.
+pub const MAX_RESTARTS: usize = 3;
+
+/// Solves `nlp` from `x0` (see [`solve_once`]), restarting from the current point when
+/// the solve stalls, within `st.max_iterations` in all. Iterations are numbered and
+/// timed across restarts, as one solve.
+pub fn solve<N: Nlp>(
+    nlp: &N,
+    x0: &[f64],
+    st: &Settings,
+    mut progress: impl FnMut(&Iteration) -> bool,
+) -> SolveResult {
+    let start = Instant::now();
+    let mut x = x0.to_vec();
+    let mut done = 0;
+    let mut history: Vec<Iteration> = Vec::new();
+    let mut restarts = 0;
+    loop {
+        let offset = start.elapsed().as_secs_f64();
+        let shift = |it: &Iteration| Iteration {
+            iteration: it.iteration + done,
+            seconds: it.seconds + offset,
+            ..it.clone()
+        };
+        let part_settings = Settings {
+            max_iterations: st.max_iterations - done,
+            restart_after: st.restart_after.filter(|_| restarts < MAX_RESTARTS),
+            ..st.clone()
+        };
+        let (mut part, stuck) = solve_once(nlp, &x, &part_settings, |it| progress(&shift(it)));
+        history.extend(part.history.iter().map(shift));
+        done += part.iterations;
+        if !stuck || done >= st.max_iterations {
+            part.iterations = done;
+            part.seconds = start.elapsed().as_secs_f64();
+            part.history = history;
+            part.restarts = restarts;
+            if stuck {
+                part.status = Status::IterationLimit;
+            }
+            return part;
+        }
+        if super::trace() {
+            eprintln!(
+                "  restart {} at iteration {done}: the best stationarity did not halve in {} iterations",
+                restarts + 1,
+                st.restart_after.unwrap_or(0)
+            );
+        }
+        restarts += 1;
+        x = part.x;
+    }
+}
