@@ -572,17 +572,6 @@ fn solve_once<N: Nlp>(
                 }
             }
         }
-        if computed_curvature {
-            if stationarity < 0.5 * best_stationarity {
-                (best_stationarity, best_at) = (stationarity, it);
-            }
-            if st.restart_after.is_some_and(|w| it - best_at >= w) {
-                stuck = true;
-                // This iteration takes no step: the restart's first one does.
-                iterations = it;
-                break;
-            }
-        }
         let model_size = pred.abs() + mu * map.slack_sum(&sol.x);
         // Loosened at most tenfold per iteration: late on walk the stationarity jumped
         // between 5e-4 and 9e-2 from one iteration to the next.
@@ -609,6 +598,18 @@ fn solve_once<N: Nlp>(
             progress(&rec);
             history.push(rec);
             break;
+        }
+        // Not converged here: a stall restarts the solve (see `restart`).
+        if computed_curvature {
+            if stationarity < 0.5 * best_stationarity {
+                (best_stationarity, best_at) = (stationarity, it);
+            }
+            if st.restart_after.is_some_and(|w| it - best_at >= w) {
+                stuck = true;
+                // This iteration takes no step: the restart's first one does.
+                iterations = it;
+                break;
+            }
         }
         let theta = filter_violation(penalty_sum(nlp, &cur.gs));
         let dq = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
