@@ -28,6 +28,8 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
     assert_eq!(v["ended"], "finished");
     assert_eq!(v["scenario"], "balance");
     assert!(v["iterations"].as_u64().unwrap() > 0);
+    // Eight iterations: far too few for a stall to restart the solve.
+    assert_eq!(v["restarts"], 0);
     assert!(v["problem"]["parameters"].as_u64().unwrap() > 0);
     for fam in [
         "joint_position",
