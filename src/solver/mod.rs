@@ -604,7 +604,9 @@ fn solve_once<N: Nlp>(
             if stationarity < 0.5 * best_stationarity {
                 (best_stationarity, best_at) = (stationarity, it);
             }
-            if st.restart_after.is_some_and(|w| it - best_at >= w) {
+            // Not on the last iteration: the restart would have none left, and the
+            // point would go unpolished.
+            if st.restart_after.is_some_and(|w| it - best_at >= w) && it + 1 < st.max_iterations {
                 stuck = true;
                 // This iteration takes no step: the restart's first one does.
                 iterations = it;

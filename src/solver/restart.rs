@@ -11,7 +11,7 @@
 //! the solve, once the best stationarity with the computed curvature has not halved for
 //! [`RESTART_AFTER`] iterations.
 
-use super::{solve_once, Iteration, Nlp, Settings, SolveResult, Status};
+use super::{solve_once, Iteration, Nlp, Settings, SolveResult};
 use std::time::Instant;
 
 /// Iterations on the computed curvature without the best stationarity halving after
@@ -53,14 +53,12 @@ pub fn solve<N: Nlp>(
         let (mut part, stuck) = solve_once(nlp, &x, &part_settings, |it| progress(&shift(it)));
         history.extend(part.history.iter().map(shift));
         done += part.iterations;
-        if !stuck || done >= st.max_iterations {
+        // A part stops stuck only with iterations left (see `solve_once`).
+        if !stuck {
             part.iterations = done;
             part.seconds = start.elapsed().as_secs_f64();
             part.history = history;
             part.restarts = restarts;
-            if stuck {
-                part.status = Status::IterationLimit;
-            }
             return part;
         }
         if super::trace() {
