@@ -129,6 +129,15 @@ pub enum CoriolisMode {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StickingMode {
+    /// Each sticking point's displacement over the step held at zero to second order
+    Displacement,
+    /// Each sticking point's velocity held at zero (stock Rapier): it creeps by h²/2
+    /// times its velocity-product acceleration per step
+    Velocity,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FeedForwardMode {
     /// The plan's torque at each step's start
     Sampled,
@@ -194,6 +203,12 @@ pub struct ReplayArgs {
     /// joint drift 44 mrad
     #[arg(long, value_enum, default_value = "explicit")]
     pub coriolis: CoriolisMode,
+    /// What Rapier's friction rows hold for a point in sticking contact: its
+    /// displacement over the step (the default: the engine's state alone gives the
+    /// velocity that cancels its second-order creep) or, as stock Rapier, its velocity,
+    /// which let the cartwheel's hand creep 0.66 mm in 0.2 s at 1 ms
+    #[arg(long, value_enum, default_value = "displacement")]
+    pub sticking: StickingMode,
     /// What every replay's first contact solve starts from: the plan's forces at its
     /// start (split over the points Rapier finds), or zero impulses, a fresh Rapier
     /// world's, which can settle on a contact branch the plan does not take
@@ -224,6 +239,7 @@ impl ReplayArgs {
             "start_velocity": format!("{:?}", self.start_velocity),
             "feed_forward": format!("{:?}", self.feed_forward),
             "coriolis": format!("{:?}", self.coriolis),
+            "sticking": format!("{:?}", self.sticking),
             "contact_start": format!("{:?}", self.contact_start),
             "tracking": self.tracking.map_or("none".to_string(), |_| format!("pd kp={} kd={}", self.kp, self.kd))})
     }
@@ -283,6 +299,7 @@ impl ReplayArgs {
                     bias_friction: !self.no_bias_friction,
                     contact_frequency: self.contact_frequency,
                     implicit_coriolis: self.coriolis == CoriolisMode::Implicit,
+                    hold_sticking: self.sticking == StickingMode::Displacement,
                     fixed_base: false,
                 },
                 half_step_velocity: self.start_velocity == StartVelocity::HalfStep,

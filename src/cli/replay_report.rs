@@ -72,6 +72,7 @@ pub fn replay_json(r: &Replays, settings: &crate::sim::replay::ReplaySettings) -
         "mode": if tracking { "pd_tracking" } else { "open_loop" },
         "feed_forward": settings.feed_forward.name(),
         "coriolis": if w.implicit_coriolis { "implicit" } else { "explicit" },
+        "sticking": if w.hold_sticking { "displacement" } else { "velocity" },
         "contact_start": if settings.seed_contacts { "plan" } else { "cold" },
         "linearised": r.linearised,
         "segments": r.windows,

@@ -6,5 +6,6 @@ pub mod ideal;
 pub mod reference;
 pub mod replay;
 pub mod replays;
+pub mod sticking;
 pub mod warm_start;
 pub mod world;

@@ -8,6 +8,7 @@ use crate::model::robot::Shape;
 use crate::model::surface::{Surface, SURFACE_DEPTH};
 use crate::model::{Model, Workspace};
 use crate::problem::motion::PointForce;
+use crate::sim::sticking::{LinkMotion, StickingHook};
 use crate::sim::warm_start::{rewrite_warm_starts, split_over_points, WarmStart};
 use rapier2d_f64::prelude::*;
 use std::collections::HashMap;
@@ -56,6 +57,12 @@ pub struct WorldSettings {
     /// `v + h a`), and walk's replay drifted 44 mrad in a window where the explicit
     /// update drifts 0.1 (README, "The replay", session 29).
     pub implicit_coriolis: bool,
+    /// Ask each robot-surface friction row for the velocity that keeps its point's
+    /// displacement over the step zero to second order (`sim::sticking`), or (false)
+    /// hold its velocity at zero as stock Rapier does, which lets a sticking point creep
+    /// by its velocity-product acceleration times `h²/2` per step: 0.66 mm in 0.2 s
+    /// under the cartwheel's hand at 1 ms (README, "The replay", session 31).
+    pub hold_sticking: bool,
     /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
     pub fixed_base: bool,
 }
@@ -69,6 +76,7 @@ impl Default for WorldSettings {
             bias_friction: true,
             contact_frequency: 0.0,
             implicit_coriolis: false,
+            hold_sticking: true,
             fixed_base: false,
         }
     }
@@ -121,6 +129,10 @@ pub struct World {
     joint_links: Vec<usize>,
     n_joints: usize,
     base: usize,
+    /// For the sticking hook: a robot collider's link, `None` for a surface's.
+    collider_links: HashMap<ColliderHandle, Option<usize>>,
+    model: Model,
+    ws: Workspace<f64>,
 }
 
 fn v(p: [f64; 2]) -> Vector {
@@ -254,6 +266,9 @@ impl World {
                 ));
             }
             for (mut col, body) in colliders {
+                if settings.hold_sticking {
+                    col.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+                }
                 col.set_density(0.0);
                 col.set_friction(friction);
                 col.set_restitution(0.0);
@@ -287,6 +302,13 @@ impl World {
             .map(|&h| pw.multibody_joints.rigid_body_link(h).map_or(0, |l| l.id))
             .collect();
         let joint_links = model.joints.iter().map(|j| link_ids[j.child]).collect();
+        let collider_links = owners
+            .iter()
+            .map(|(&h, o)| match o {
+                Owner::Link { link, .. } => (h, Some(*link)),
+                Owner::Surface(_) => (h, None),
+            })
+            .collect();
         let mut w = World {
             pw,
             settings,
@@ -297,6 +319,9 @@ impl World {
             joint_links,
             n_joints: model.n_joints(),
             base: model.base,
+            collider_links,
+            model: model.clone(),
+            ws: Workspace::new(model),
         };
         if let Some(mb) = w.multibody_mut() {
             // Rapier gives every multibody DoF a default damping of 0.1 (the free base
@@ -457,7 +482,46 @@ impl World {
     }
 
     pub fn step(&mut self) {
-        self.pw.step();
+        if !self.settings.hold_sticking {
+            self.pw.step();
+            return;
+        }
+        let h = self.settings.dt / self.settings.substeps.max(1) as f64;
+        let q = [
+            self.positions(),
+            self.linear_update(h),
+            self.linear_update(-h),
+        ];
+        let motion = LinkMotion::new(&self.model, &mut self.ws, [&q[0], &q[1], &q[2]]);
+        let hook = StickingHook {
+            links: &self.collider_links,
+            motion: &motion,
+            h,
+        };
+        self.pw.step_with_events(&hook, &());
+    }
+
+    /// The coordinates (model convention) after Rapier's linear update of its own
+    /// coordinates (the base's centre of mass and angle, the joint angles) by `s` times
+    /// the current generalised velocity.
+    fn linear_update(&self, s: f64) -> Vec<f64> {
+        let mut q = self.positions();
+        let Some(mb) = self.multibody() else {
+            return q;
+        };
+        let gv = mb.generalized_velocity();
+        if !self.settings.fixed_base {
+            let c = rot(q[2], self.base_com);
+            let th = q[2] + s * gv[2];
+            let c_after = rot(th, self.base_com);
+            q[0] += c[0] + s * gv[0] - c_after[0];
+            q[1] += c[1] + s * gv[1] - c_after[1];
+            q[2] = th;
+        }
+        for j in 0..self.n_joints {
+            q[3 + j] += s * gv[self.joint_link(mb, j).assembly_id()];
+        }
+        q
     }
 
     /// Starts the contact solve from the plan's forces instead of zero impulses

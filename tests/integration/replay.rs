@@ -863,3 +863,51 @@ fn a_seeded_contact_solve_starts_from_the_plans_forces() {
         "one sweep from the seed lands at {seeded} N, from zero at {cold} N, against {converged} N converged"
     );
 }
+
+#[test]
+fn a_sticking_hand_is_held_in_place_under_the_swinging_body() {
+    use multicontact::metrics::summary::summarize_segment;
+    use multicontact::problem::Problem;
+    use multicontact::sim::reference::Reference;
+    use multicontact::sim::replay::{replay, ReplaySettings};
+    // The committed cartwheel plan's 0.8-1.0 s window: the body swings over the right
+    // hand onto the foot. Stock Rapier's rows hold the hand's velocity at zero at each
+    // step's start and let it creep by its velocity-product acceleration times h²/2 per
+    // step (0.66 mm in this window, above the 0.5 mm threshold, and halving with the
+    // step); holding its displacement over the step (`sim::sticking`) leaves 100 times
+    // less.
+    let path = crate::util::repo().join("validation/plans/cartwheel.plan.json");
+    let (pf, sc) = multicontact::log::read::load_plan(&path).unwrap();
+    let problem = Problem::new(sc).unwrap();
+    let mut r = Reference::new(&problem, &pf.parameters);
+    let sc = &problem.sc;
+    let slip = |hold_sticking: bool, r: &mut Reference| {
+        let mut settings = ReplaySettings::default();
+        settings.world.hold_sticking = hold_sticking;
+        let mut w = World::new(&sc.model, &sc.surfaces, sc.friction, settings.world);
+        summarize_segment(&replay(&mut w, r, 0.8, 1.0, &settings, false), None)
+    };
+    assert!(
+        WorldSettings::default().hold_sticking,
+        "the replay's default"
+    );
+    let (held, stock) = (slip(true, &mut r), slip(false, &mut r));
+    assert!(
+        stock.contacts.slip > 4e-4,
+        "stock Rapier's creep: {}",
+        stock.contacts.slip
+    );
+    assert!(
+        held.contacts.slip < 2e-5 && held.contacts.slip * 30.0 < stock.contacts.slip,
+        "held {} against stock {}",
+        held.contacts.slip,
+        stock.contacts.slip
+    );
+    // The creep dragged the arm: the joints end the window closer to the plan too.
+    assert!(
+        held.joint < stock.joint,
+        "joints {} against {}",
+        held.joint,
+        stock.joint
+    );
+}

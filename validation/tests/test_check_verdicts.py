@@ -53,8 +53,10 @@ def test_the_committed_file_parses():
     import check_verdicts
 
     known = check_verdicts.load_known(REPO / "validation" / "known_failures.toml")
-    # Walk passes since session 29: CI requires it to, so nothing may be listed for it.
+    # Walk passes since session 29 and cartwheel since session 31: CI requires them to,
+    # so nothing may be listed for either.
     assert "walk" not in known
+    assert "cartwheel" not in known
 
 
 def test_bad_inputs_exit_2(tmp_path: Path):
