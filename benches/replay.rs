@@ -5,7 +5,8 @@
 //! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
 //! defaults (one substep, rigid contacts, 64 Gauss-Seidel sweeps started from the plan's
 //! forces, friction in the bias pass, explicit velocity-product forces, the consistent
-//! feed-forward), at session 28's (the same with Rapier's implicit velocity-product
+//! feed-forward, sticking contacts held in displacement), at session 30's (the same with
+//! stock Rapier's velocity-level friction rows), at session 28's (the same with Rapier's implicit velocity-product
 //! forces and the sampled torque), at session 15's (1 kHz contacts, 16 sweeps), at
 //! session 14's (two substeps, 2 kHz) and at Rapier's own solve on top of those (1
 //! sweep, no bias friction), which the replay used until session 14. At the
@@ -25,7 +26,11 @@ use std::time::Instant;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let default = ReplaySettings::default();
-    let mut s28 = default;
+    // Session 30's defaults: stock Rapier's friction rows, a sticking point's velocity
+    // held instead of its displacement (what `sim::sticking`'s hook costs).
+    let mut s30 = default;
+    s30.world.hold_sticking = false;
+    let mut s28 = s30;
     s28.world.implicit_coriolis = true;
     s28.feed_forward = multicontact::sim::feedforward::FeedForward::Sampled;
     let mut soft = s28;
@@ -51,6 +56,7 @@ fn main() {
     for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
         [
             (n, ("default", default)),
+            (n, ("session 30", s30)),
             (n, ("session 28", s28)),
             (n, ("1 kHz, 16", soft)),
             (n, ("2 substeps", two)),
