@@ -262,6 +262,24 @@ fn simulate_replays_a_saved_plan_and_validate_judges_it() {
         "simulate and validate replay identically"
     );
     assert_eq!(w["replay"]["mode"], "open_loop");
+    assert_eq!(w["replay"]["sticking"], "displacement");
+    // Stock Rapier's friction rows are one flag away, and the JSON says so.
+    let (code, stdout, err) = run(
+        &[
+            "simulate",
+            plan.to_str().unwrap(),
+            "--sticking",
+            "velocity",
+            "--no-phases",
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let stock: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(stock["replay"]["sticking"], "velocity");
 
     // PD tracking is labelled and reports its effort. Open-loop, the defaults replay
     // this exact statics to round-off, so the comparison runs on soft 1 kHz contacts,
