@@ -33,16 +33,16 @@ pub struct LinkMotion {
 }
 
 impl LinkMotion {
-    /// From the coordinates at the start (`q`) and after `±h v` (model convention).
-    pub fn new(model: &Model, ws: &mut Workspace<f64>, q: [&[f64]; 3]) -> LinkMotion {
-        let mut poses = |q: &[f64]| {
+    /// Refills the poses from the coordinates at the start (`q`) and after `±h v`
+    /// (model convention), reusing the buffers (this runs every step).
+    pub fn update(&mut self, model: &Model, ws: &mut Workspace<f64>, q: [&[f64]; 3]) {
+        for (poses, q) in [&mut self.now, &mut self.ahead, &mut self.behind]
+            .into_iter()
+            .zip(q)
+        {
             forward_kinematics(model, ws, q);
-            (0..model.links.len()).map(|l| link_pose(ws, l)).collect()
-        };
-        LinkMotion {
-            now: poses(q[0]),
-            ahead: poses(q[1]),
-            behind: poses(q[2]),
+            poses.clear();
+            poses.extend((0..model.links.len()).map(|l| link_pose(ws, l)));
         }
     }
 }

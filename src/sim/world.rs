@@ -133,6 +133,8 @@ pub struct World {
     collider_links: HashMap<ColliderHandle, Option<usize>>,
     model: Model,
     ws: Workspace<f64>,
+    /// The link poses the hook reads, refilled every step.
+    motion: LinkMotion,
 }
 
 fn v(p: [f64; 2]) -> Vector {
@@ -322,6 +324,7 @@ impl World {
             collider_links,
             model: model.clone(),
             ws: Workspace::new(model),
+            motion: LinkMotion::default(),
         };
         if let Some(mb) = w.multibody_mut() {
             // Rapier gives every multibody DoF a default damping of 0.1 (the free base
@@ -481,31 +484,32 @@ impl World {
         }
     }
 
+    /// One step of the engine; with `hold_sticking`, Rapier's friction rows are first
+    /// given the velocities that cancel each contact point's second-order creep
+    /// (`sim::sticking`), from this state alone.
     pub fn step(&mut self) {
         if !self.settings.hold_sticking {
             self.pw.step();
             return;
         }
         let h = self.settings.dt / self.settings.substeps.max(1) as f64;
-        let q = [
-            self.positions(),
-            self.linear_update(h),
-            self.linear_update(-h),
-        ];
-        let motion = LinkMotion::new(&self.model, &mut self.ws, [&q[0], &q[1], &q[2]]);
+        let q = self.positions();
+        let (ahead, behind) = (self.linear_update(&q, h), self.linear_update(&q, -h));
+        self.motion
+            .update(&self.model, &mut self.ws, [&q, &ahead, &behind]);
         let hook = StickingHook {
             links: &self.collider_links,
-            motion: &motion,
+            motion: &self.motion,
             h,
         };
         self.pw.step_with_events(&hook, &());
     }
 
-    /// The coordinates (model convention) after Rapier's linear update of its own
+    /// The coordinates `q` (model convention) after Rapier's linear update of its own
     /// coordinates (the base's centre of mass and angle, the joint angles) by `s` times
     /// the current generalised velocity.
-    fn linear_update(&self, s: f64) -> Vec<f64> {
-        let mut q = self.positions();
+    fn linear_update(&self, q: &[f64], s: f64) -> Vec<f64> {
+        let mut q = q.to_vec();
         let Some(mb) = self.multibody() else {
             return q;
         };
