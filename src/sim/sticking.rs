@@ -20,6 +20,7 @@
 
 use crate::model::kinematics::{forward_kinematics, link_pose};
 use crate::model::{Model, Workspace};
+use crate::sim::world::{rot, Owner};
 use rapier2d_f64::prelude::*;
 use std::collections::HashMap;
 
@@ -48,11 +49,8 @@ impl LinkMotion {
 }
 
 fn place(pose: [f64; 3], local: [f64; 2]) -> [f64; 2] {
-    let (s, c) = pose[2].sin_cos();
-    [
-        pose[0] + c * local[0] - s * local[1],
-        pose[1] + s * local[0] + c * local[1],
-    ]
+    let r = rot(pose[2], local);
+    [pose[0] + r[0], pose[1] + r[1]]
 }
 
 /// The velocity a point `x` (world) fixed to a link must be given over a step of `h`
@@ -65,9 +63,7 @@ pub fn hold_velocity(
     x: [f64; 2],
     h: f64,
 ) -> [f64; 2] {
-    let (s, c) = now[2].sin_cos();
-    let d = [x[0] - now[0], x[1] - now[1]];
-    let local = [c * d[0] + s * d[1], -s * d[0] + c * d[1]];
+    let local = rot(-now[2], [x[0] - now[0], x[1] - now[1]]);
     let (a, b) = (place(ahead, local), place(behind, local));
     let second = [0.5 * (a[0] + b[0]) - x[0], 0.5 * (a[1] + b[1]) - x[1]];
     [-second[0] / h, -second[1] / h]
@@ -75,9 +71,9 @@ pub fn hold_velocity(
 
 /// Rapier's contact-modification hook that sets every robot-surface solver contact's
 /// desired tangential velocity to its point's [`hold_velocity`].
-pub struct StickingHook<'a> {
-    /// The robot link of a robot collider, and whether a collider is a surface.
-    pub links: &'a HashMap<ColliderHandle, Option<usize>>,
+pub(crate) struct StickingHook<'a> {
+    /// What each collider belongs to (the world's own map).
+    pub(crate) owners: &'a HashMap<ColliderHandle, Owner>,
     pub motion: &'a LinkMotion,
     /// The substep length.
     pub h: f64,
@@ -86,11 +82,11 @@ pub struct StickingHook<'a> {
 impl PhysicsHooks for StickingHook<'_> {
     fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
         let (robot_first, link) = match (
-            self.links.get(&ctx.collider1),
-            self.links.get(&ctx.collider2),
+            self.owners.get(&ctx.collider1),
+            self.owners.get(&ctx.collider2),
         ) {
-            (Some(Some(l)), Some(None)) => (true, *l),
-            (Some(None), Some(Some(l))) => (false, *l),
+            (Some(Owner::Link { link, .. }), Some(Owner::Surface(_))) => (true, *link),
+            (Some(Owner::Surface(_)), Some(Owner::Link { link, .. })) => (false, *link),
             _ => return,
         };
         let m = self.motion;

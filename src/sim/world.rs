@@ -93,7 +93,7 @@ const TOUCHING: f64 = 1e-5;
 
 /// What a collider belongs to.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Owner {
+pub(crate) enum Owner {
     /// A robot link; `body` is the contact body whose box this is.
     Link {
         link: usize,
@@ -129,8 +129,6 @@ pub struct World {
     joint_links: Vec<usize>,
     n_joints: usize,
     base: usize,
-    /// For the sticking hook: a robot collider's link, `None` for a surface's.
-    collider_links: HashMap<ColliderHandle, Option<usize>>,
     model: Model,
     ws: Workspace<f64>,
     /// The link poses the hook reads, refilled every step.
@@ -304,13 +302,6 @@ impl World {
             .map(|&h| pw.multibody_joints.rigid_body_link(h).map_or(0, |l| l.id))
             .collect();
         let joint_links = model.joints.iter().map(|j| link_ids[j.child]).collect();
-        let collider_links = owners
-            .iter()
-            .map(|(&h, o)| match o {
-                Owner::Link { link, .. } => (h, Some(*link)),
-                Owner::Surface(_) => (h, None),
-            })
-            .collect();
         let mut w = World {
             pw,
             settings,
@@ -321,7 +312,6 @@ impl World {
             joint_links,
             n_joints: model.n_joints(),
             base: model.base,
-            collider_links,
             model: model.clone(),
             ws: Workspace::new(model),
             motion: LinkMotion::default(),
@@ -498,7 +488,7 @@ impl World {
         self.motion
             .update(&self.model, &mut self.ws, [&q, &ahead, &behind]);
         let hook = StickingHook {
-            links: &self.collider_links,
+            owners: &self.owners,
             motion: &self.motion,
             h,
         };
