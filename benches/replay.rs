@@ -1,8 +1,11 @@
 //! `cargo bench --bench replay`: replay speed as a real-time factor (simulated seconds
 //! per wall second) at 1 ms for each benchmark scenario: the whole motion, then every
-//! 0.2 s window and every phase, restarted from the plan. The plan is the posture
-//! initial guess (replay speed does not depend on whether the plan converged; the
-//! whole-motion replay stops where the robot falls). Each scenario runs at the replay's
+//! 0.2 s window and every phase, restarted from the plan. The plan is the scenario's
+//! committed plan (`validation/plans/NAME.plan.json`, what `validate` in CI replays);
+//! until session 31 it was the posture initial guess, which is still timed at the
+//! defaults (row "guess") because its windows start feet in and around the ground and
+//! cost more contacts per step. The whole-motion replay stops where the robot falls.
+//! Each scenario runs at the replay's
 //! defaults (one substep, rigid contacts, 64 Gauss-Seidel sweeps started from the plan's
 //! forces, friction in the bias pass, explicit velocity-product forces, the consistent
 //! feed-forward, sticking contacts held in displacement), at session 30's (the same with
@@ -13,6 +16,7 @@
 //! defaults it also times `run_replays`, the whole motion, windows and phases on one
 //! worker per core, as `simulate` and `validate` run them.
 
+use multicontact::log::read::load_plan;
 use multicontact::model::Scenario;
 use multicontact::problem::init::Init;
 use multicontact::problem::Problem;
@@ -53,9 +57,11 @@ fn main() {
         "segments (x RT)",
         "all, cores (x RT)"
     );
+    let plans = Path::new(env!("CARGO_MANIFEST_DIR")).join("validation/plans");
     for (name, (label, settings)) in ["cartwheel", "walk", "climb"].into_iter().flat_map(|n| {
         [
             (n, ("default", default)),
+            (n, ("guess", default)),
             (n, ("session 30", s30)),
             (n, ("session 28", s28)),
             (n, ("1 kHz, 16", soft)),
@@ -64,9 +70,15 @@ fn main() {
         ]
     }) {
         let dt = settings.world.dt;
-        let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
-        let pb = Problem::new(sc).expect("problem");
-        let p = pb.initial_guess(Init::Posture);
+        let (pb, p) = if label == "guess" {
+            let sc = Scenario::load(&root.join(format!("{name}.toml"))).expect("scenario");
+            let pb = Problem::new(sc).expect("problem");
+            let p = pb.initial_guess(Init::Posture);
+            (pb, p)
+        } else {
+            let (pf, sc) = load_plan(&plans.join(format!("{name}.plan.json"))).expect("plan");
+            (Problem::new(sc).expect("problem"), pf.parameters)
+        };
         let sc = &pb.sc;
         let mut r = Reference::new(&pb, &p);
         let d = r.duration();
