@@ -1,6 +1,6 @@
 //! Planning: build the problem, choose an initial guess, solve, verify densely.
 
-use crate::model::scenario::Curvature;
+use crate::model::scenario::{Curvature, ExactInstant};
 use crate::model::Scenario;
 use crate::problem::init::Init;
 use crate::problem::verify::Verification;
@@ -18,6 +18,8 @@ pub struct PlanResult {
     pub warm_start: Option<String>,
     pub solve: SolveResult,
     pub verification: Verification,
+    /// The exchange steps taken after the first convergence (see `plan_problem`).
+    pub refinements: Vec<Refinement>,
 }
 
 impl PlanResult {
@@ -40,6 +42,10 @@ pub fn plan(
     let warm = warm
         .map(|path| WarmStart::load(&problem, path))
         .transpose()?;
+    let problem = match &warm {
+        Some(w) => w.problem_for(problem)?,
+        None => problem,
+    };
     plan_problem(problem, init, warm, deadline, progress)
 }
 
@@ -48,6 +54,8 @@ pub struct WarmStart {
     /// The file they came from, as given.
     pub file: String,
     pub parameters: Vec<f64>,
+    /// The plan's exact instants (`planner.exact_instants`), if it was refined.
+    pub instants: Vec<ExactInstant>,
 }
 
 impl WarmStart {
@@ -56,6 +64,23 @@ impl WarmStart {
     pub fn load(problem: &Problem, path: &std::path::Path) -> crate::error::Result<WarmStart> {
         let (pf, _) = crate::log::read::load_plan(path)?;
         Self::of(problem, path, pf)
+    }
+
+    /// `problem` with the plan's exact instants, if it was refined and the scenario
+    /// names none of its own: a warm start then solves the problem its plan was
+    /// refined to, and converges where the plan did.
+    pub fn problem_for(&self, problem: Problem) -> crate::error::Result<Problem> {
+        if self.instants.is_empty() || !problem.sc.planner.exact_instants.is_empty() {
+            return Ok(problem);
+        }
+        let mut sc = problem.sc;
+        let fits = |e: &&ExactInstant| {
+            sc.phases
+                .get(e.phase)
+                .is_some_and(|p| e.interval < p.intervals)
+        };
+        sc.planner.exact_instants = self.instants.iter().filter(fits).copied().collect();
+        Problem::new(sc)
     }
 
     /// As [`WarmStart::load`], from a plan already read from `path`.
@@ -79,12 +104,20 @@ impl WarmStart {
         }
         Ok(WarmStart {
             file,
+            instants: pf.planner.exact_instants.unwrap_or_default(),
             parameters: pf.parameters,
         })
     }
 }
 
-/// Plans an already built problem from `init` or, when given, a warm start.
+/// Plans an already built problem from `init` or, when given, a warm start. A plan
+/// that converges with an inequality violated densely between its rows (above
+/// `DENSE_TOLERANCE` at the verifier's samples) is refined: the local maxima of the
+/// violated functions become exact rows (`Problem::exceedances`) and the problem is
+/// solved again from the plan, up to `MAX_REFINEMENTS` times within the iteration
+/// budget. This is the exchange step of semi-infinite programming: the Taylor rows'
+/// remainder is an estimate, and where a function changes faster than the estimate
+/// sees (forces near a touchdown) the dense samples are the only witness.
 pub fn plan_problem(
     problem: Problem,
     init: Init,
@@ -92,22 +125,123 @@ pub fn plan_problem(
     deadline: Option<std::time::Instant>,
     progress: impl FnMut(&Iteration) -> bool,
 ) -> crate::error::Result<PlanResult> {
+    plan_refined(problem, init, warm, deadline, DENSE_TOLERANCE, progress)
+}
+
+/// [`plan_problem`] with the refinement's trigger `tolerance` (in each family's unit)
+/// given: below zero it also adds rows where a function comes within `−tolerance` of
+/// its bound between the rows, which the tests use to exercise the exchange on motions
+/// whose dense check is clean.
+pub fn plan_refined(
+    problem: Problem,
+    init: Init,
+    warm: Option<WarmStart>,
+    deadline: Option<std::time::Instant>,
+    tolerance: f64,
+    mut progress: impl FnMut(&Iteration) -> bool,
+) -> crate::error::Result<PlanResult> {
     let (x0, warm_start) = match warm {
         None => (problem.initial_guess(init), None),
         Some(w) => (w.parameters, Some(w.file)),
     };
-    let settings = Settings {
-        max_iterations: problem.sc.planner.max_iterations,
-        curvature_window: match problem.sc.planner.curvature {
+    let mut problem = problem;
+    let budget = problem.sc.planner.max_iterations;
+    let curvature = problem.sc.planner.curvature;
+    let mut solve = solve_once(
+        &problem,
+        &x0,
+        budget,
+        match curvature {
             Curvature::Learned => None,
             Curvature::Computed => Some(0),
             Curvature::Auto => Some(solver::CURVATURE_WINDOW),
         },
         deadline,
+        &mut progress,
+    );
+    let mut verification = problem.verify(&solve.x, VERIFY_SAMPLES);
+    let mut refinements = Vec::new();
+    while solve.status == Status::Converged
+        && verification.max_inequality() > tolerance
+        && refinements.len() < MAX_REFINEMENTS
+        && solve.iterations < budget
+    {
+        let found = problem.exceedances(&solve.x, VERIFY_SAMPLES, tolerance);
+        if found.is_empty() {
+            break;
+        }
+        refinements.push(Refinement {
+            instants: found.clone(),
+            dense_violation: verification.max_inequality(),
+            after_iterations: solve.iterations,
+        });
+        let mut sc = problem.sc.clone();
+        sc.planner.exact_instants.extend(found);
+        problem = Problem::new(sc)?;
+        // From a converged plan the computed curvature is the better model at once
+        // (as for any warm start), unless the user asked for BFGS throughout.
+        let window = (curvature != Curvature::Learned).then_some(0);
+        let (offset, seconds) = (solve.iterations, solve.seconds);
+        let more = solve_once(
+            &problem,
+            &solve.x,
+            budget - solve.iterations,
+            window,
+            deadline,
+            &mut |it: &Iteration| {
+                let mut it = it.clone();
+                it.iteration += offset;
+                it.seconds += seconds;
+                progress(&it)
+            },
+        );
+        solve = joined(solve, more);
+        verification = problem.verify(&solve.x, VERIFY_SAMPLES);
+    }
+    Ok(PlanResult {
+        problem,
+        init,
+        warm_start,
+        solve,
+        verification,
+        refinements,
+    })
+}
+
+/// Dense violation (in each family's own unit) above which a converged plan is refined.
+pub const DENSE_TOLERANCE: f64 = 1e-6;
+
+/// How many times a converged plan is refined at most.
+pub const MAX_REFINEMENTS: usize = 3;
+
+/// One exchange step of `plan_problem`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Refinement {
+    /// The exact instants added.
+    pub instants: Vec<ExactInstant>,
+    /// The dense verifier's largest inequality violation before them (own units).
+    pub dense_violation: f64,
+    /// Iterations spent before this refinement.
+    pub after_iterations: usize,
+}
+
+/// One solve from the motion `x0` (P), its result in P and N² m² s.
+fn solve_once(
+    problem: &Problem,
+    x0: &[f64],
+    max_iterations: usize,
+    curvature_window: Option<usize>,
+    deadline: Option<std::time::Instant>,
+    progress: impl FnMut(&Iteration) -> bool,
+) -> SolveResult {
+    let settings = Settings {
+        max_iterations,
+        curvature_window,
+        deadline,
         ..Default::default()
     };
     let reference = problem.cost_reference();
-    let mut solve = solver::solve(&problem, &problem.variables(&x0), &settings, progress);
+    let mut solve = solver::solve(problem, &problem.variables(x0), &settings, progress);
     // The plan is P; the epigraph variables follow from it.
     solve.x.truncate(problem.n_params());
     // Back to N² m² s from the solver's scaled cost.
@@ -115,14 +249,26 @@ pub fn plan_problem(
     for it in &mut solve.history {
         it.cost *= reference;
     }
-    let verification = problem.verify(&solve.x, VERIFY_SAMPLES);
-    Ok(PlanResult {
-        problem,
-        init,
-        warm_start,
-        solve,
-        verification,
-    })
+    solve
+}
+
+/// A refinement's solve after the solves before it: one history, counts summed.
+fn joined(before: SolveResult, after: SolveResult) -> SolveResult {
+    let offset = before.iterations;
+    let seconds = before.seconds;
+    let mut history = before.history;
+    history.extend(after.history.into_iter().map(|mut it| {
+        it.iteration += offset;
+        it.seconds += seconds;
+        it
+    }));
+    SolveResult {
+        iterations: before.iterations + after.iterations,
+        seconds: before.seconds + after.seconds,
+        restarts: before.restarts + after.restarts,
+        history,
+        ..after
+    }
 }
 
 /// Everything needed to rebuild a plan exactly: the file texts, the resolved settings

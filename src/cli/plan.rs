@@ -147,6 +147,7 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
         "cost": r.solve.cost,
         "init": r.init,
         "violated": r.solve.violated,
+        "refinements": r.refinements,
         "settings": sc.planner,
         "problem": {
             "parameters": r.problem.n_params(),
@@ -199,6 +200,15 @@ fn print_summary(r: &PlanResult, out: &Path) {
         "{}: {} after {} iterations{restarts} in {:.1} s, cost {:.4} (∫Στ² dt, N² m² s), duration {:.3} s",
         sc.name, status, r.solve.iterations, r.solve.seconds, r.solve.cost, v.duration
     );
+    for (k, f) in r.refinements.iter().enumerate() {
+        println!(
+            "  refinement {}: converged after {} iterations with an inequality {:.2e} off densely; {} exact instants added",
+            k + 1,
+            f.after_iterations,
+            f.dense_violation,
+            f.instants.len()
+        );
+    }
     println!(
         "  problem: {} parameters, {} constraints; init {:?}",
         r.problem.n_params(),

@@ -229,7 +229,7 @@ fn warm_starts(
         }
         let problem = Problem::new(scenarios[k].clone())?;
         let warm = WarmStart::of(&problem, path, pf)?;
-        starts[k] = Some((problem, warm));
+        starts[k] = Some((warm.problem_for(problem)?, warm));
     }
     Ok(starts)
 }

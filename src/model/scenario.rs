@@ -67,6 +67,24 @@ pub struct PlannerFile {
     pub curvature: Option<Curvature>,
     pub closure_anchor: Option<ClosureAnchor>,
     pub friction_margin: Option<f64>,
+    /// Instants where every inequality of an interval is also a row at its exact value
+    /// (besides the interval's ends). Written by the planner's dense refinement.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exact_instants: Option<Vec<ExactInstant>>,
+}
+
+/// An instant of interval `interval` of phase `phase`, at `u ∈ [−1, 1)` (−1 the
+/// interval's start, 1 its end, whose row exists already, as the first interval's
+/// start's does), where the inequalities are imposed exactly: the
+/// planner adds one where the dense verifier finds a converged plan's inequality
+/// violated between what the interval's Taylor rows bound (semi-infinite programming's
+/// exchange step; README, "The planner today", session 32).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExactInstant {
+    pub phase: usize,
+    pub interval: usize,
+    pub u: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -172,6 +190,9 @@ pub struct PlannerSettings {
     /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that
     /// share before it slips. 0 is the paper's cone.
     pub friction_margin: f64,
+    /// Interior instants with exact inequality rows ([`ExactInstant`]), checked against
+    /// the phases when the scenario is built.
+    pub exact_instants: Vec<ExactInstant>,
 }
 
 impl Default for PlannerSettings {
@@ -195,6 +216,7 @@ impl Default for PlannerSettings {
             curvature: Curvature::Auto,
             closure_anchor: ClosureAnchor::Centre,
             friction_margin: 0.0,
+            exact_instants: Vec::new(),
         }
     }
 }
@@ -221,6 +243,7 @@ impl PlannerSettings {
             curvature: Some(self.curvature),
             closure_anchor: Some(self.closure_anchor),
             friction_margin: Some(self.friction_margin),
+            exact_instants: (!self.exact_instants.is_empty()).then(|| self.exact_instants.clone()),
         }
     }
 
@@ -246,6 +269,7 @@ impl PlannerSettings {
             curvature: p.curvature.unwrap_or(d.curvature),
             closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
             friction_margin: p.friction_margin.unwrap_or(d.friction_margin),
+            exact_instants: p.exact_instants.clone().unwrap_or_default(),
         };
         let err = |f: &str, m: String| Error::input(file, format!("{prefix}{f}"), m);
         if !(1..=3).contains(&s.case) {
@@ -618,6 +642,40 @@ impl Scenario {
                 stances,
             });
         }
+        for (i, e) in planner.exact_instants.iter().enumerate() {
+            let f = format!("planner.exact_instants[{i}]");
+            let Some(ph) = phases.get(e.phase) else {
+                return Err(err(
+                    format!("{f}.phase"),
+                    format!("no phase {} (the motion has {})", e.phase, phases.len()),
+                ));
+            };
+            if e.interval >= ph.intervals {
+                return Err(err(
+                    format!("{f}.interval"),
+                    format!(
+                        "phase {} has {} intervals, got {}",
+                        e.phase, ph.intervals, e.interval
+                    ),
+                ));
+            }
+            // The interval's end always has its row, and the first interval's start.
+            let lowest = if e.interval == 0 {
+                -1.0
+            } else {
+                -1.0 - f64::EPSILON
+            };
+            if !(e.u.is_finite() && e.u > lowest && e.u < 1.0) {
+                return Err(err(
+                    format!("{f}.u"),
+                    format!(
+                        "must lie in {}-1, 1) (the interval's end has a row already), got {}",
+                        if e.interval == 0 { "(" } else { "[" },
+                        e.u
+                    ),
+                ));
+            }
+        }
 
         Ok(Scenario {
             name: raw.name.clone(),
@@ -660,6 +718,10 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         curvature: o.curvature.or(base.curvature),
         closure_anchor: o.closure_anchor.or(base.closure_anchor),
         friction_margin: o.friction_margin.or(base.friction_margin),
+        exact_instants: o
+            .exact_instants
+            .clone()
+            .or_else(|| base.exact_instants.clone()),
     }
 }
 

@@ -126,35 +126,45 @@ pub struct Problem {
     /// Per phase, per inequality function: whether it is the second of a mirrored pair
     /// (`Continuous::MIRRORED`), sharing the first's epigraph variable and remainder rows.
     shares_remainder: Vec<Vec<bool>>,
+    /// Per phase and interval, the normalised phase times of the exact inequality rows
+    /// ([`exact_points`]).
+    exact_at: Vec<Vec<Vec<f64>>>,
 }
 
-/// An end of an interval where the inequalities are also imposed exactly.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum End {
-    Start,
-    End,
-}
-
-impl End {
-    fn label(self) -> &'static str {
-        match self {
-            End::Start => "at start",
-            End::End => "at end",
-        }
-    }
-}
-
-/// The ends of `interval` whose exact values are rows: every interval's end, and a
-/// phase's start (interior starts are the previous interval's end). The Taylor model,
-/// expanded at the interval's centre, is weakest there, and phase boundaries are where
-/// forces change fastest: on walk a leaving foot's friction cone was missed by 2.4 N
-/// at the very end of its last stance interval, where the model's end row read −0.4.
-fn exact_ends(interval: usize) -> &'static [End] {
+/// Where an interval's inequalities are also rows at their exact values, as
+/// (normalised phase time, row label): every interval's end and a phase's start
+/// (interior starts are the previous interval's end), then the scenario's exact
+/// instants inside the interval (`planner.exact_instants`, in increasing time). The
+/// Taylor model, expanded at the interval's centre, is weakest at the ends, and phase
+/// boundaries are where forces change fastest: on walk a leaving foot's friction cone
+/// was missed by 2.4 N at the very end of its last stance interval, where the model's
+/// end row read −0.4. The instants are where the dense verifier found a converged
+/// plan's inequality violated between the rows (`planner::plan_problem`).
+fn exact_points(
+    sc: &Scenario,
+    map: &ParamMap,
+    phase: usize,
+    interval: usize,
+) -> Vec<(f64, String)> {
+    let (s0, s1) = map.phases[phase].spline.interval_bounds(interval);
+    let mut out = Vec::new();
     if interval == 0 {
-        &[End::Start, End::End]
-    } else {
-        &[End::End]
+        out.push((s0, "at start".to_string()));
     }
+    out.push((s1, "at end".to_string()));
+    let mut us: Vec<f64> = sc
+        .planner
+        .exact_instants
+        .iter()
+        .filter(|e| e.phase == phase && e.interval == interval)
+        .map(|e| e.u)
+        .collect();
+    us.sort_by(f64::total_cmp);
+    us.dedup();
+    for u in us {
+        out.push((s0 + 0.5 * (u + 1.0) * (s1 - s0), format!("at u={u:+.4}")));
+    }
+    out
 }
 
 /// Where an interval's equalities are expanded. At the centre by default (the paper's
@@ -350,12 +360,16 @@ impl Problem {
         let taylor = st.transcription == Transcription::Taylor;
         let mut aux_rows: Vec<usize> = Vec::new();
         let mut aux_terms: Vec<(usize, usize, f64)> = Vec::new();
-        let row_labels = |equality: bool, interval: usize| -> Vec<String> {
+        let row_labels = |equality: bool, phase: usize, interval: usize| -> Vec<String> {
             match (st.transcription, equality) {
                 (Transcription::Taylor, false) => {
                     let mut v: Vec<String> =
                         (0..=st.taylor_order).map(|r| format!("#{r}")).collect();
-                    v.extend(exact_ends(interval).iter().map(|e| e.label().to_string()));
+                    v.extend(
+                        exact_points(&sc, &map, phase, interval)
+                            .into_iter()
+                            .map(|e| e.1),
+                    );
                     v.extend(
                         ["++", "+-", "-+", "--"]
                             .iter()
@@ -369,6 +383,18 @@ impl Problem {
                 (Transcription::Grid, _) => (0..st.grid_points).map(|r| format!("#{r}")).collect(),
             }
         };
+        let exact_at: Vec<Vec<Vec<f64>>> = (0..sc.phases.len())
+            .map(|k| {
+                (0..sc.phases[k].intervals)
+                    .map(|i| {
+                        exact_points(&sc, &map, k, i)
+                            .into_iter()
+                            .map(|e| e.0)
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
         let mut shares_remainder = Vec::new();
         for (k, ph) in sc.phases.iter().enumerate() {
             let desc = fams.describe(&sc, &map, k);
@@ -386,7 +412,7 @@ impl Problem {
                         if fr.equality != pass_eq {
                             continue;
                         }
-                        let mut suffixes = row_labels(fr.equality, i);
+                        let mut suffixes = row_labels(fr.equality, k, i);
                         if fr.equality {
                             match anchor(&sc, k, i) {
                                 Anchor::Centre => {}
@@ -410,7 +436,7 @@ impl Problem {
                                 }
                                 let var = map.len() + aux_rows.len() - 1;
                                 let bern = st.taylor_order + 1;
-                                let ends = exact_ends(i).len();
+                                let ends = exact_at[k][i].len();
                                 for j in 0..bern {
                                     aux_terms.push((first + j, var, 1.0));
                                 }
@@ -557,6 +583,7 @@ impl Problem {
             aux_rows,
             aux_terms,
             shares_remainder,
+            exact_at,
             sc,
             map,
             rows,
@@ -583,7 +610,7 @@ impl Problem {
                 Transcription::Taylor => {
                     st.taylor_order
                         + 1
-                        + exact_ends(interval).len()
+                        + self.exact_at[phase][interval].len()
                         + if shares { 0 } else { REMAINDER_ROWS }
                 }
                 Transcription::Grid => st.grid_points,
@@ -830,14 +857,17 @@ impl Problem {
                             s0: 0.5 * (s0 + s1),
                             half,
                         };
-                        // The exact values at the interval's ends first (`m.short` is
-                        // reused for each end).
-                        let ends = exact_ends(interval);
-                        for (slot, end) in ends.iter().enumerate() {
+                        // The exact values at the interval's ends and instants first
+                        // (`m.short` is reused for each).
+                        let ends = &self.exact_at[phase][interval];
+                        if m.ends.len() < ends.len() {
+                            m.ends.resize_with(ends.len(), Vec::new);
+                        }
+                        for (slot, &s_at) in ends.iter().enumerate() {
                             let at_end = At {
                                 phase,
                                 interval,
-                                s0: if *end == End::Start { s0 } else { s1 },
+                                s0: s_at,
                                 half: 0.0,
                             };
                             m.short.eval(sc, &self.map, at_end, get);
@@ -1126,9 +1156,9 @@ struct Motions<S: Scalar, const NS: usize> {
     eq_short: Vec<Taylor<S, 3>>,
     grid_ineq: Vec<Vec<S>>,
     grid_eq: Vec<Vec<S>>,
-    /// The inequality functions' exact values at the interval's ends (buffers reused
-    /// from block to block; as many in use as `exact_ends` names).
-    ends: [Vec<S>; 2],
+    /// The inequality functions' exact values at the interval's exact points (buffers
+    /// reused from block to block; as many in use as the interval has points).
+    ends: Vec<Vec<S>>,
 }
 
 impl<S: Scalar, const NS: usize> Motions<S, NS> {
@@ -1143,7 +1173,7 @@ impl<S: Scalar, const NS: usize> Motions<S, NS> {
             eq_short: Vec::new(),
             grid_ineq: Vec::new(),
             grid_eq: Vec::new(),
-            ends: [Vec::new(), Vec::new()],
+            ends: Vec::new(),
         }
     }
 }

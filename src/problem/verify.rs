@@ -4,7 +4,7 @@
 
 use super::motion::{At, Motion};
 use super::Problem;
-use crate::model::scenario::ForceMode;
+use crate::model::scenario::{ExactInstant, ForceMode};
 use serde::Serialize;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -176,5 +176,111 @@ impl Problem {
         }
         v.duration = t0;
         v
+    }
+}
+
+impl Problem {
+    /// Where the inequality functions exceed `tol` between what the rows bound: per
+    /// interval and function whose largest value over `samples` instants (the
+    /// verifier's) is above `tol`, the local maximum near that sample, located by a
+    /// golden-section search between its neighbours. These are the exact instants a
+    /// semi-infinite program's exchange step adds (`planner::plan_problem`); an instant
+    /// closer than `MIN_SPACING` to another found in the interval, to one already there
+    /// or to an end with an exact row already is left out. An interior interval's start
+    /// can be one: its functions need not equal the previous interval's at the shared
+    /// instant (a clearance's need changes from interval to interval), so the previous
+    /// end's row does not hold them there (climb's left foot, 8.6e-5 m into the slope
+    /// at the start of phase 7's interval 1).
+    pub fn exceedances(&self, p: &[f64], samples: usize, tol: f64) -> Vec<ExactInstant> {
+        const MIN_SPACING: f64 = 1e-3;
+        let n = samples.max(3);
+        let mut out = Vec::new();
+        for (phase, ph) in self.sc.phases.iter().enumerate() {
+            for interval in 0..ph.intervals {
+                let (s0, s1) = self.map.phases[phase].spline.interval_bounds(interval);
+                let values = |u: f64| -> Vec<f64> {
+                    let at = At {
+                        phase,
+                        interval,
+                        s0: s0 + 0.5 * (u + 1.0) * (s1 - s0),
+                        half: 0.0,
+                    };
+                    self.functions_at(p, at).0
+                };
+                let us: Vec<f64> = (0..n)
+                    .map(|j| -1.0 + 2.0 * j as f64 / (n - 1) as f64)
+                    .collect();
+                let g: Vec<Vec<f64>> = us.iter().map(|&u| values(u)).collect();
+                let mut taken: Vec<f64> = self
+                    .sc
+                    .planner
+                    .exact_instants
+                    .iter()
+                    .filter(|e| e.phase == phase && e.interval == interval)
+                    .map(|e| e.u)
+                    .chain([1.0])
+                    .chain((interval == 0).then_some(-1.0))
+                    .collect();
+                for f in 0..g[0].len() {
+                    let (j, gmax) = (0..n).map(|j| (j, g[j][f])).fold((0, f64::MIN), |a, b| {
+                        if b.1 > a.1 {
+                            b
+                        } else {
+                            a
+                        }
+                    });
+                    if gmax <= tol {
+                        continue;
+                    }
+                    let (lo, hi) = (us[j.saturating_sub(1)], us[(j + 1).min(n - 1)]);
+                    // At an end the sample is the maximum (a search would stop 1e-7 short).
+                    let u = if j == 0 || j == n - 1 {
+                        us[j]
+                    } else {
+                        golden_max(|u| values(u)[f], lo, hi)
+                    };
+                    if taken.iter().all(|t| (t - u).abs() >= MIN_SPACING) {
+                        taken.push(u);
+                        out.push(ExactInstant { phase, interval, u });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The maximiser of `f` on `[lo, hi]` by golden-section search (a unimodal bracket:
+/// the neighbours of the largest sample), to about 1e-7 of the interval's width.
+fn golden_max(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - r * (b - a);
+    let mut d = a + r * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while b - a > 1e-7 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_golden_section_finds_an_interior_maximum() {
+        let u = super::golden_max(|u| -(u - 0.3137).powi(2), 0.2, 0.4);
+        assert!((u - 0.3137).abs() < 1e-6, "{u}");
     }
 }

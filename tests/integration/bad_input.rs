@@ -431,6 +431,49 @@ fn friction_margin_must_leave_a_cone() {
 }
 
 #[test]
+fn exact_instants_must_fit_the_phases() {
+    let d = broken("instant-phase", WALK, |t| {
+        replace_once(
+            t,
+            "case = 3",
+            "case = 3\nexact_instants = [{ phase = 9, interval = 0, u = 0.5 }]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["planner.exact_instants[0].phase", "no phase 9"],
+    );
+    let d = broken("instant-u", WALK, |t| {
+        replace_once(
+            t,
+            "case = 3",
+            "case = 3\nexact_instants = [{ phase = 1, interval = 2, u = 0.5 }, { phase = 0, interval = 0, u = -1.0 }]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["planner.exact_instants[1].u", "(-1, 1)"],
+    );
+    let d = broken("instant-nan", WALK, |t| {
+        replace_once(
+            t,
+            "case = 3",
+            "case = 3\nexact_instants = [{ phase = 1, interval = 4, u = 0.5 }]",
+        )
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["planner.exact_instants[0].interval", "4 intervals"],
+    );
+}
+
+#[test]
 fn missing_robot_file() {
     let d = broken("robot-path", WALK, |t| {
         replace_once(t, "robots/walker.toml", "robots/walkr.toml")

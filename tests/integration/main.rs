@@ -8,5 +8,6 @@ mod log;
 mod physics;
 mod plan_cli;
 mod problem;
+mod refine;
 mod replay;
 mod util;

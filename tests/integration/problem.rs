@@ -385,6 +385,162 @@ fn at_instant(
     )
 }
 
+/// Exact instants (`planner.exact_instants`) are rows at the functions' exact values
+/// there, after the interval's end rows, and leave the remainder rows (read through the
+/// epigraph variables' estimates) where they were.
+#[test]
+fn exact_instants_are_rows_at_their_instants() {
+    use multicontact::model::scenario::ExactInstant;
+    let plain = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let instants = vec![
+        ExactInstant {
+            phase: 1,
+            interval: 2,
+            u: 0.37,
+        },
+        ExactInstant {
+            phase: 1,
+            interval: 2,
+            u: -0.81,
+        },
+        ExactInstant {
+            phase: 2,
+            interval: 1,
+            u: -1.0,
+        },
+    ];
+    let pb = Problem::new(scenario(
+        "walk",
+        PlannerFile {
+            exact_instants: Some(instants.clone()),
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    let p = random_p(&pb, 5);
+    let block = |pb: &Problem, phase, interval| {
+        pb.blocks
+            .iter()
+            .find(|b| b.kind == multicontact::problem::BlockKind::Interval { phase, interval })
+            .unwrap()
+            .clone()
+    };
+    let n1 = pb.inequality_function_rows(&block(&pb, 1, 2)).len();
+    let n2 = pb.inequality_function_rows(&block(&pb, 2, 1)).len();
+    assert_eq!(pb.rows.len(), plain.rows.len() + 2 * n1 + n2);
+    assert_eq!(pb.n_vars(), plain.n_vars());
+    // The epigraph variables sit at the same remainder estimates: the remainder rows
+    // moved with the new rows.
+    assert_eq!(pb.variables(&p), plain.variables(&p));
+    let ev = pb.evaluate(&pb.variables(&p), false);
+    let mut checked = 0;
+    for e in &instants {
+        let (s0, s1) = pb.map.phases[e.phase].spline.interval_bounds(e.interval);
+        let (g, _) = at_instant(
+            &pb,
+            &p,
+            e.phase,
+            e.interval,
+            s0 + 0.5 * (e.u + 1.0) * (s1 - s0),
+        );
+        let label = format!("at u={:+.4}", e.u);
+        let functions = pb.inequality_function_rows(&block(&pb, e.phase, e.interval));
+        assert_eq!(functions.len(), g.len());
+        for (f, rows) in functions.iter().enumerate() {
+            let r = rows
+                .clone()
+                .find(|&r| pb.rows[r].label.ends_with(&label))
+                .unwrap_or_else(|| panic!("no row '{label}' in {:?}", pb.rows[rows.start].label));
+            let scale = 1e-12 * (1.0 + g[f].abs());
+            assert!(
+                (ev.values[r] - g[f]).abs() < scale,
+                "{}: {} against {}",
+                pb.rows[r].label,
+                ev.values[r],
+                g[f]
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 2 * n1 + n2);
+    // The derivatives of the new rows are exact too (the Jacobian's check covers every
+    // row of the default layout; here one column of each new row against a difference).
+    let x = pb.variables(&p);
+    let ev = pb.evaluate(&x, true);
+    let new: Vec<usize> = (0..pb.rows.len())
+        .filter(|&r| pb.rows[r].label.contains("at u="))
+        .collect();
+    let col = pb.map.phases[1].duration;
+    let h = 1e-6;
+    let (mut xp, mut xm) = (x.clone(), x.clone());
+    xp[col] += h;
+    xm[col] -= h;
+    let (vp, vm) = (
+        pb.evaluate(&xp, false).values,
+        pb.evaluate(&xm, false).values,
+    );
+    for &r in &new {
+        let exact: f64 = ev
+            .jacobian
+            .iter()
+            .filter(|j| j.0 == r && j.1 == col)
+            .map(|j| j.2)
+            .sum();
+        let fd = (vp[r] - vm[r]) / (2.0 * h);
+        assert!(
+            (exact - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+            "{}: {exact} against {fd}",
+            pb.rows[r].label
+        );
+    }
+}
+
+/// The exchange step's instants are local maxima of functions that exceed the
+/// tolerance, and a problem built with them holds those maxima as rows.
+#[test]
+fn exceedances_are_local_maxima_above_the_tolerance() {
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    // A random motion violates many inequalities (torques beyond their limits).
+    let p = random_p(&pb, 11);
+    let tol = 1e-6;
+    let found = pb.exceedances(&p, 41, tol);
+    assert!(found.len() > 5, "{} instants", found.len());
+    for e in &found {
+        let (s0, s1) = pb.map.phases[e.phase].spline.interval_bounds(e.interval);
+        let g = |u: f64| {
+            at_instant(
+                &pb,
+                &p,
+                e.phase,
+                e.interval,
+                s0 + 0.5 * (u + 1.0) * (s1 - s0),
+            )
+            .0
+        };
+        let (here, left, right) = (g(e.u), g((e.u - 1e-4).max(-1.0)), g((e.u + 1e-4).min(1.0)));
+        let is_max = (0..here.len())
+            .any(|f| here[f] > tol && here[f] >= left[f] - 1e-9 && here[f] >= right[f] - 1e-9);
+        assert!(
+            is_max,
+            "phase {} interval {} u {}: no function has a local maximum above {tol} there",
+            e.phase, e.interval, e.u
+        );
+        assert!(e.u < 1.0 && (e.u > -1.0 || e.interval > 0), "{e:?}");
+    }
+    let refined = Problem::new(scenario(
+        "walk",
+        PlannerFile {
+            exact_instants: Some(found.clone()),
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    // With those rows in the problem, the same search finds nothing new: each maximum
+    // is one of the instants or within their spacing.
+    let again = refined.exceedances(&p, 41, tol);
+    assert!(again.is_empty(), "{again:?}");
+}
+
 #[test]
 fn taylor_models_bound_the_dense_samples() {
     for name in ["walk", "climb"] {
