@@ -2,7 +2,8 @@
 //! interval's Taylor model bounds its inequality functions on a plan. Per function and
 //! interval, the model's bound is the largest Bernstein row with the epigraph variable
 //! at the remainder estimate (what the rows hold ≤ 0); the dense maximum is over SAMPLES
-//! instants (default 201, the ends included). Prints, per family, how many functions
+//! instants (default 201), those with an exact row left out (the interval's end, the
+//! first interval's start). Prints, per family, how many functions
 //! the model fails to bound and by how much, and the worst cases with where in the
 //! interval (u ∈ [−1, 1]) the dense maximum lies. Then the truncation error itself:
 //! per function, the largest |g(u) − p(u)| over the samples (p the order-K polynomial,
@@ -48,6 +49,10 @@ fn main() {
         let mut dense = vec![(f64::MIN, 0.0); functions.len()];
         for j in 0..samples {
             let u = -1.0 + 2.0 * j as f64 / (samples - 1) as f64;
+            // Where the interval has an exact row the function is held as it is.
+            if j + 1 == samples || (j == 0 && interval == 0) {
+                continue;
+            }
             let s = s0 + (s1 - s0) * 0.5 * (u + 1.0);
             let at = At {
                 phase,

@@ -24,7 +24,12 @@
 //!   set the trust region. With `r`, every row is smooth and the corner is the QP's;
 //!   Beside those rows, the function's exact value at the interval's end (and at the
 //!   phase's start, on its first interval) is a row too (`Problem::new`): the model is
-//!   weakest at the ends, and phase boundaries are where forces change fastest;
+//!   weakest at the ends, and phase boundaries are where forces change fastest. Where a
+//!   converged plan still exceeds a bound between the rows (the estimate missed a
+//!   force that changes by hundreds of newtons in an interval's last tenth, as
+//!   `examples/remainder_check` shows on the committed plans), the planner adds the
+//!   exact value at that local maximum as a row and solves again (`planner`, the
+//!   exchange step of semi-infinite programming);
 //! - an equality `h = 0` becomes `ĉ_0 … ĉ_{N_eq} = 0` (the paper's definition).
 //!
 //! How many rows: the B-spline adds `degree − continuity` new coefficients per joint on
