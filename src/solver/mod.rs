@@ -287,15 +287,29 @@ fn penalty_sum<N: Nlp>(nlp: &N, gs: &[f64]) -> f64 {
         .sum()
 }
 
+/// Why a solve stopped early to be restarted (see `restart`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stall {
+    /// The best stationarity on the computed curvature did not halve in
+    /// `Settings::restart_after` iterations.
+    Stationarity,
+    /// [`QP_FAILURES_BEFORE_RESTART`] step QPs in a row failed at one point.
+    QpFailures,
+}
+
+/// Step QPs failing in a row at one point (each quartering the region) before the solve
+/// restarts, while it may (`Settings::restart_after` set).
+const QP_FAILURES_BEFORE_RESTART: usize = 6;
+
 /// Solves `nlp` from `x0`; `progress` sees every iteration (and may stop the solve by
-/// returning false). Also says whether it stopped early to be restarted (see
+/// returning false). Also says whether it stopped early to be restarted, and why (see
 /// `Settings::restart_after`), in which case the point is returned unpolished.
 fn solve_once<N: Nlp>(
     nlp: &N,
     x0: &[f64],
     st: &Settings,
     mut progress: impl FnMut(&Iteration) -> bool,
-) -> (SolveResult, bool) {
+) -> (SolveResult, Option<Stall>) {
     let start = Instant::now();
     let n = nlp.n();
     let m = nlp.m();
@@ -332,7 +346,7 @@ fn solve_once<N: Nlp>(
     let mut iterations = 0;
     let finite = |p: &Point| p.ev.f.is_finite() && p.gs.iter().all(|g| g.is_finite());
     if !finite(&cur) {
-        return (finish(nlp, cur, Status::Failed, 0, start, history), false);
+        return (finish(nlp, cur, Status::Failed, 0, start, history), None);
     }
     use clarabel::solver::SolverStatus as S;
     let mut stalled = 0;
@@ -391,7 +405,9 @@ fn solve_once<N: Nlp>(
     let mut timed_out = false;
     // The best stationarity on the computed curvature, and when it last halved.
     let (mut best_stationarity, mut best_at) = (f64::INFINITY, 0);
-    let mut stuck = false;
+    let mut stuck: Option<Stall> = None;
+    // Step QPs failed in a row at the current point.
+    let mut qp_failures = 0;
     // How far the Newton step on the active set may reach, in lengths of the QP's step.
     let mut newton_reach = NEWTON_REACH_START;
     // `MULTICONTACT_NEWTON=0` / `=1` turns the Newton step off or on, for comparing runs.
@@ -511,12 +527,27 @@ fn solve_once<N: Nlp>(
                 );
             }
             radius *= 0.25;
+            qp_failures += 1;
+            // Failing again and again at one point is the model's doing more often than
+            // the rows': on cartwheel case 2, cold, every step QP from iteration 583 on
+            // failed within 3 interior-point iterations (the robust retry too) while the
+            // region shrank to 1e-12, at a point whose QP had solved one iteration
+            // before. A restart's fresh model is the way on, while restarts remain.
+            if qp_failures >= QP_FAILURES_BEFORE_RESTART
+                && st.restart_after.is_some()
+                && it + 1 < st.max_iterations
+            {
+                stuck = Some(Stall::QpFailures);
+                iterations = it;
+                break;
+            }
             if radius < 1e-12 {
                 status = Status::Failed;
                 break;
             }
             continue;
         }
+        qp_failures = 0;
         let d = &sol.x[..n];
         let step = scaled_step(nlp, d);
         // Multipliers of the scaled rows.
@@ -607,7 +638,7 @@ fn solve_once<N: Nlp>(
             // Not on the last iteration: the restart would have none left, and the
             // point would go unpolished.
             if st.restart_after.is_some_and(|w| it - best_at >= w) && it + 1 < st.max_iterations {
-                stuck = true;
+                stuck = Some(Stall::Stationarity);
                 // This iteration takes no step: the restart's first one does.
                 iterations = it;
                 break;
@@ -1109,7 +1140,7 @@ fn solve_once<N: Nlp>(
             }
         }
     }
-    if violation(nlp, &cur.gs) > st.polish_tol && !timed_out && !stuck {
+    if violation(nlp, &cur.gs) > st.polish_tol && !timed_out && stuck.is_none() {
         // Projected onto the constraints, so that the plan a user gets holds its rows
         // whenever a nearby point does: stopped short of a KKT point, the filter lets
         // iterates run slightly infeasible; converged, they hold to `feasibility_tol`

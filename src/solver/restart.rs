@@ -9,9 +9,10 @@
 //! their initial values) converged in 110 iterations: after 20 BFGS steps the computed
 //! curvature was 1.3 times the unclipped one. A restart does exactly that, from within
 //! the solve, once the best stationarity with the computed curvature has not halved for
-//! [`RESTART_AFTER`] iterations.
+//! [`RESTART_AFTER`] iterations, or once several step QPs in a row have failed at one
+//! point (`QP_FAILURES_BEFORE_RESTART`), which a fresh model also gets past.
 
-use super::{solve_once, Iteration, Nlp, Settings, SolveResult};
+use super::{solve_once, Iteration, Nlp, Settings, SolveResult, Stall};
 use std::time::Instant;
 
 /// Iterations on the computed curvature without the best stationarity halving after
@@ -54,19 +55,22 @@ pub fn solve<N: Nlp>(
         history.extend(part.history.iter().map(shift));
         done += part.iterations;
         // A part stops stuck only with iterations left (see `solve_once`).
-        if !stuck {
+        let Some(why) = stuck else {
             part.iterations = done;
             part.seconds = start.elapsed().as_secs_f64();
             part.history = history;
             part.restarts = restarts;
             return part;
-        }
+        };
         if super::trace() {
-            eprintln!(
-                "  restart {} at iteration {done}: the best stationarity did not halve in {} iterations",
-                restarts + 1,
-                st.restart_after.unwrap_or(0)
-            );
+            let reason = match why {
+                Stall::Stationarity => format!(
+                    "the best stationarity did not halve in {} iterations",
+                    st.restart_after.unwrap_or(0)
+                ),
+                Stall::QpFailures => "the step QPs failed again and again".to_string(),
+            };
+            eprintln!("  restart {} at iteration {done}: {reason}", restarts + 1);
         }
         restarts += 1;
         x = part.x;

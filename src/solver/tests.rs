@@ -388,6 +388,75 @@ fn constrained_least_squares() {
     assert!(r.x.iter().all(|&v| v >= -1e-9));
 }
 
+/// [`Cls`] whose `bad`-th evaluation with derivatives hands the solver a cost Hessian
+/// of NaN: every QP at that point fails, as a model gone bad does.
+struct Poisoned {
+    calls: std::cell::Cell<usize>,
+    bad: usize,
+}
+
+impl Nlp for Poisoned {
+    fn n(&self) -> usize {
+        Cls.n()
+    }
+    fn m(&self) -> usize {
+        Cls.m()
+    }
+    fn lower(&self) -> &[f64] {
+        &[0.0; 3]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0; 3]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], derivatives: bool) -> NlpEval {
+        let mut ev = Cls.eval(x, derivatives);
+        if derivatives {
+            self.calls.set(self.calls.get() + 1);
+            if self.calls.get() == self.bad {
+                ev.hess.iter_mut().for_each(|h| h.2 = f64::NAN);
+            }
+        }
+        ev
+    }
+}
+
+/// Step QPs that fail again and again at one point restart the solve (a fresh
+/// evaluation and model), which then converges; with restarts off the region collapses
+/// and the solve fails.
+#[test]
+fn failing_qps_restart_the_solve() {
+    let run = |restart_after: Option<usize>| {
+        let nlp = Poisoned {
+            calls: std::cell::Cell::new(0),
+            bad: 2,
+        };
+        let st = Settings {
+            restart_after,
+            ..Default::default()
+        };
+        solve(&nlp, &[0.0, 0.0, 0.0], &st, |_| true)
+    };
+    let off = run(None);
+    assert_eq!(off.status, Status::Failed, "{:?}", off.status);
+    assert_eq!(off.restarts, 0);
+    let on = run(Some(RESTART_AFTER));
+    assert_converged(&on);
+    assert_eq!(on.restarts, 1);
+    let fresh = solve(&Cls, &[0.0, 0.0, 0.0], &Settings::default(), |_| true);
+    assert!(
+        (on.cost - fresh.cost).abs() < 1e-9,
+        "{} against {}",
+        on.cost,
+        fresh.cost
+    );
+}
+
 /// x² ≤ −1 cannot hold.
 struct Impossible;
 
