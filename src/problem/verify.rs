@@ -211,15 +211,10 @@ impl Problem {
                     .map(|j| -1.0 + 2.0 * j as f64 / (n - 1) as f64)
                     .collect();
                 let g: Vec<Vec<f64>> = us.iter().map(|&u| values(u)).collect();
-                let mut taken: Vec<f64> = self
-                    .sc
-                    .planner
-                    .exact_instants
+                // The interval's exact points as the problem has them (`exact_points`).
+                let mut taken: Vec<f64> = self.exact_at[phase][interval]
                     .iter()
-                    .filter(|e| e.phase == phase && e.interval == interval)
-                    .map(|e| e.u)
-                    .chain([1.0])
-                    .chain((interval == 0).then_some(-1.0))
+                    .map(|s| 2.0 * (s - s0) / (s1 - s0) - 1.0)
                     .collect();
                 for f in 0..g[0].len() {
                     let (j, gmax) = (0..n).map(|j| (j, g[j][f])).fold((0, f64::MIN), |a, b| {
