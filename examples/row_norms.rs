@@ -1,6 +1,6 @@
 //! `cargo run --release --example row_norms -- PLAN.json`: per family and kind of row,
 //! the largest Jacobian entry of each row in the row's unit (as the solver scales it):
-//! the fewest, mean and most over the kind's rows, and the plan's phase durations.
+//! the least, mean and largest over the kind's rows, and the plan's phase durations.
 //! Rows whose entries are far above the others dominate the filter's violation after
 //! any short step; climb's boundary acceleration rows read 3.4e4 against 1 for the
 //! position rows (README, "The planner today", session 33).
@@ -57,7 +57,7 @@ fn main() {
     for &(r, _, v) in &ev.jacobian {
         largest[r] = largest[r].max((v / pb.rows[r].scale).abs());
     }
-    // (rows, fewest, sum, most) per kind.
+    // (rows, least, sum, largest) per kind.
     let mut groups: BTreeMap<String, (usize, f64, f64, f64)> = BTreeMap::new();
     for (row, &l) in pb.rows.iter().zip(&largest) {
         let key = format!(
@@ -71,7 +71,7 @@ fn main() {
     }
     println!(
         "{:<50} {:>6} {:>10} {:>10} {:>10}",
-        "family, kind", "rows", "fewest", "mean", "most"
+        "family, kind", "rows", "least", "mean", "largest"
     );
     for (k, (n, lo, sum, hi)) in groups {
         println!(
