@@ -11,6 +11,7 @@ pub mod scenario;
 pub mod stance_base;
 pub mod surface;
 pub mod toml_file;
+pub mod twin;
 pub mod workspace;
 
 pub use robot::Model;

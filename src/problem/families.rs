@@ -6,6 +6,7 @@
 use super::motion::{At, Motion};
 use crate::model::kinematics::contact_frame;
 use crate::model::scenario::{BaseMode, ForceMode, Scenario, Transcription};
+use crate::model::twin::{twin_joints, TwinJoints};
 use crate::scalar::{Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 
@@ -135,9 +136,36 @@ impl Continuous for FrictionCone {
 /// Closed-chain residuals `X^W_i − X^e_i = 0` (m, rad). With the computed base their
 /// sum over the stance bodies vanishes identically, so the last body is left out (its
 /// rows would be dependent); with the base as variables every body is constrained.
-pub struct Closure;
+/// A body on the same target as a twin whose pose rows stay (`model::twin`) is held
+/// by equal joints instead, `q_a − q_b = 0` (rad): the same set within the joint
+/// limits, without the rank the poses lose where the limbs are straight.
+pub struct Closure {
+    /// Per phase, per constrained stance: the joint pairs that replace its pose rows.
+    twins: Vec<Vec<Option<TwinJoints>>>,
+}
 
 impl Closure {
+    pub fn new(sc: &Scenario) -> Closure {
+        let twins = (0..sc.phases.len())
+            .map(|k| {
+                let stances = &sc.phases[k].stances;
+                let mut out: Vec<Option<TwinJoints>> = Vec::new();
+                for (i, s) in stances[..Self::bodies(sc, k)].iter().enumerate() {
+                    // The partner's own pose must be held: the computed base's stance,
+                    // or an earlier body that keeps its pose rows.
+                    let holds = |p: usize| p >= out.len() || (p < i && out[p].is_none());
+                    let twin = (0..stances.len())
+                        .filter(|&p| p != i && holds(p))
+                        .filter(|&p| same_target(s.target, stances[p].target))
+                        .find_map(|p| twin_joints(&sc.model, s.body, stances[p].body));
+                    out.push(twin);
+                }
+                out
+            })
+            .collect();
+        Closure { twins }
+    }
+
     fn bodies(sc: &Scenario, phase: usize) -> usize {
         let n = sc.phases[phase].stances.len();
         match sc.planner.base {
@@ -145,17 +173,48 @@ impl Closure {
             BaseMode::Variables => n,
         }
     }
+
+    /// Three residuals per constrained stance of `phase`, in stance order.
+    fn residuals<S: Scalar, const N: usize>(
+        &self,
+        sc: &Scenario,
+        phase: usize,
+        m: &Motion<S, N>,
+        mut push: impl FnMut(Taylor<S, N>),
+    ) {
+        for (i, twin) in self.twins[phase].iter().enumerate() {
+            match twin {
+                Some(pairs) => pairs
+                    .iter()
+                    .for_each(|&(a, b)| push(m.q[3 + a] - m.q[3 + b])),
+                None => m.closure[3 * i..3 * i + 3].iter().for_each(|&e| push(e)),
+            }
+        }
+        debug_assert_eq!(self.twins[phase].len(), Self::bodies(sc, phase));
+    }
+}
+
+fn same_target(a: [f64; 3], b: [f64; 3]) -> bool {
+    a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-9)
 }
 
 impl Continuous for Closure {
     const FAMILY: Family = Family::Closure;
     const EQUALITY: bool = true;
     fn labels(&self, sc: &Scenario, _: &ParamMap, phase: usize) -> Vec<String> {
+        let name = |b: usize| &sc.model.contacts[b].name;
+        let joint = |j: usize| &sc.model.joints[j].name;
         sc.phases[phase].stances[..Self::bodies(sc, phase)]
             .iter()
-            .flat_map(|s| {
-                let n = &sc.model.contacts[s.body].name;
-                [format!("{n} x"), format!("{n} y"), format!("{n} θ")]
+            .zip(&self.twins[phase])
+            .flat_map(|(s, twin)| {
+                let n = name(s.body);
+                match twin {
+                    Some(pairs) => {
+                        pairs.map(|(a, b)| format!("{n} as its twin: {} = {}", joint(a), joint(b)))
+                    }
+                    None => [format!("{n} x"), format!("{n} y"), format!("{n} θ")],
+                }
             })
             .collect()
     }
@@ -169,7 +228,7 @@ impl Continuous for Closure {
         m: &Motion<S, N>,
         out: &mut Vec<Taylor<S, N>>,
     ) {
-        out.extend_from_slice(&m.closure[..3 * Self::bodies(sc, at.phase)]);
+        self.residuals(sc, at.phase, m, |e| out.push(e));
     }
 }
 
@@ -177,16 +236,18 @@ impl Continuous for Closure {
 /// `±(X^W_i − X^e_i) − tol ≤ 0` (m, rad), beside the Taylor equalities that zero them at
 /// the centre: those leave the spline coefficients beyond their order free, and the band
 /// keeps the residual small between the centres without over-determining the interval.
-pub struct ClosureBand;
+pub struct ClosureBand<'a> {
+    pub closure: &'a Closure,
+}
 
-impl ClosureBand {
+impl ClosureBand<'_> {
     /// A band of zero is off, and the grid transcription samples the equalities instead.
     fn on(sc: &Scenario) -> bool {
         sc.planner.closure_tolerance > 0.0 && sc.planner.transcription == Transcription::Taylor
     }
 }
 
-impl Continuous for ClosureBand {
+impl Continuous for ClosureBand<'_> {
     const FAMILY: Family = Family::Closure;
     const EQUALITY: bool = false;
     const MIRRORED: bool = true;
@@ -194,7 +255,7 @@ impl Continuous for ClosureBand {
         if !Self::on(sc) {
             return Vec::new();
         }
-        Closure
+        self.closure
             .labels(sc, map, phase)
             .into_iter()
             .flat_map(|l| [format!("{l} band upper"), format!("{l} band lower")])
@@ -217,10 +278,10 @@ impl Continuous for ClosureBand {
         if !Self::on(sc) {
             return;
         }
-        for e in &m.closure[..3 * Closure::bodies(sc, at.phase)] {
-            out.push(*e - tol);
-            out.push(-*e - tol);
-        }
+        self.closure.residuals(sc, at.phase, m, |e| {
+            out.push(e - tol);
+            out.push(-e - tol);
+        });
     }
 }
 

@@ -112,6 +112,7 @@ pub struct Problem {
     pub cost_blocks: Vec<Block>,
     pub n_residuals: usize,
     pub clearance: Clearance,
+    pub closure: Closure,
     bern: Vec<f64>,
     /// Bounds on the solver's variables: P's, then the epigraph variables' (at least
     /// `REMAINDER_FLOOR` of their function's unit).
@@ -291,19 +292,19 @@ struct Families<'a> {
     torque: TorqueLimits,
     friction: FrictionCone,
     clearance: &'a Clearance,
-    closure: Closure,
-    band: ClosureBand,
+    closure: &'a Closure,
+    band: ClosureBand<'a>,
     balance: Balance,
 }
 
 impl<'a> Families<'a> {
-    fn new(clearance: &'a Clearance) -> Self {
+    fn new(clearance: &'a Clearance, closure: &'a Closure) -> Self {
         Families {
             torque: TorqueLimits,
             friction: FrictionCone,
             clearance,
-            closure: Closure,
-            band: ClosureBand,
+            closure,
+            band: ClosureBand { closure },
             balance: Balance,
         }
     }
@@ -324,7 +325,7 @@ impl<'a> Families<'a> {
             one(&self.friction, sc, map, phase),
             one(self.clearance, sc, map, phase),
             one(&self.band, sc, map, phase),
-            one(&self.closure, sc, map, phase),
+            one(self.closure, sc, map, phase),
             one(&self.balance, sc, map, phase),
         ]
     }
@@ -356,7 +357,8 @@ impl Problem {
         let st = sc.planner.clone();
         let mut rows: Vec<RowInfo> = Vec::new();
         let mut blocks: Vec<Block> = Vec::new();
-        let fams = Families::new(&clearance);
+        let closure = Closure::new(&sc);
+        let fams = Families::new(&clearance, &closure);
         let taylor = st.transcription == Transcription::Taylor;
         let mut aux_rows: Vec<usize> = Vec::new();
         let mut aux_terms: Vec<(usize, usize, f64)> = Vec::new();
@@ -591,6 +593,7 @@ impl Problem {
             cost_blocks,
             n_residuals: n_res,
             clearance,
+            closure,
         })
     }
 
@@ -679,7 +682,7 @@ impl Problem {
     /// The continuous families' function values at one instant, inequalities then
     /// equalities, in row order (the values the grid transcription samples).
     pub fn functions_at(&self, p: &[f64], at: At) -> (Vec<f64>, Vec<f64>) {
-        let fams = Families::new(&self.clearance);
+        let fams = Families::new(&self.clearance, &self.closure);
         let mut mo = Motion::<f64, 3>::new(&self.sc);
         mo.eval(&self.sc, &self.map, at, &|i| p[i]);
         let (mut ineq, mut eq) = (Vec::new(), Vec::new());
@@ -844,7 +847,7 @@ impl Problem {
     ) {
         let sc = &self.sc;
         let st = &sc.planner;
-        let fams = Families::new(&self.clearance);
+        let fams = Families::new(&self.clearance, &self.closure);
         match block.kind {
             BlockKind::Interval { phase, interval } => {
                 let (s0, s1) = self.map.phases[phase].spline.interval_bounds(interval);

@@ -1397,3 +1397,79 @@ fn cartwheels_swing_passes_a_base_angle_where_no_posture_clears_the_ground() {
         assert!(at(angle).is_none(), "no posture at {angle} rad");
     }
 }
+
+/// Climb's first phase stands on both feet at one point: the second foot is held by
+/// equal leg joints (`model::twin`), rows that vanish exactly when the joints agree,
+/// and then the foot's pose is on its target too, where the pose rows would have lost
+/// rank with the knees straight.
+#[test]
+fn a_foot_on_its_twins_target_is_held_by_equal_joints() {
+    let pb = Problem::new(scenario("climb", PlannerFile::default())).unwrap();
+    let m = &pb.sc.model;
+    let joint = |n: &str| m.joints.iter().position(|j| j.name == n).unwrap();
+    let twin_rows: Vec<usize> = (0..pb.rows.len())
+        .filter(|&r| pb.rows[r].equality && pb.rows[r].label.contains("as its twin"))
+        .collect();
+    let per_interval = 3 * (pb.sc.planner.equality_order + 1);
+    assert_eq!(twin_rows.len(), pb.sc.phases[0].intervals * per_interval);
+    assert!(twin_rows.iter().all(|&r| pb.rows[r].phase == 0));
+    assert!(pb.rows[twin_rows[0]].label.contains("left_hip = right_hip"));
+
+    let mut p = random_p(&pb, 5);
+    let sp = &pb.map.phases[0].spline;
+    for side in ["hip", "knee", "ankle"] {
+        let (l, r) = (
+            joint(&format!("left_{side}")),
+            joint(&format!("right_{side}")),
+        );
+        for c in 0..sp.n_control() {
+            p[pb.map.joint(0, l, c)] = p[pb.map.joint(0, r, c)];
+        }
+    }
+    let ev = pb.evaluate(&pb.variables(&p), false);
+    for &r in &twin_rows {
+        assert!(
+            ev.values[r].abs() < 1e-12,
+            "{}: {}",
+            pb.rows[r].label,
+            ev.values[r]
+        );
+    }
+    // Equal joints put the left foot's frame on the right foot's, so the two residuals
+    // agree; the computed base makes the residuals of a phase sum to zero, so where the
+    // hand's rows hold, both feet are on their shared target.
+    let index = |n: &str| {
+        let body = m.contact_index(n).unwrap();
+        pb.sc.phases[0]
+            .stances
+            .iter()
+            .position(|s| s.body == body)
+            .unwrap()
+    };
+    let (lf, rf, lh) = (index("left_foot"), index("right_foot"), index("left_hand"));
+    let mut mo = Motion::<f64, 8>::new(&pb.sc);
+    let (s0, s1) = sp.interval_bounds(1);
+    for s in [0.1, 0.45, 0.9].map(|u| s0 + u * (s1 - s0)) {
+        let at = At {
+            phase: 0,
+            interval: 1,
+            s0: s,
+            half: 0.0,
+        };
+        mo.eval(&pb.sc, &pb.map, at, &|i| p[i]);
+        let r = |body: usize, a: usize| mo.closure[3 * body + a].c[0];
+        for a in 0..3 {
+            assert!(
+                (r(lf, a) - r(rf, a)).abs() < 1e-12,
+                "{} vs {}",
+                r(lf, a),
+                r(rf, a)
+            );
+            assert!((r(lf, a) + r(rf, a) + r(lh, a)).abs() < 1e-12);
+        }
+    }
+    // A knee apart is a violated twin row, as it should be.
+    p[pb.map.joint(0, joint("left_knee"), 2)] -= 0.01;
+    let ev = pb.evaluate(&pb.variables(&p), false);
+    assert!(twin_rows.iter().any(|&r| ev.values[r].abs() > 1e-4));
+}
