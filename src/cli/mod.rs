@@ -484,6 +484,11 @@ pub struct PlanArgs {
     /// before a foot slips (default 0, the paper's cone)
     #[arg(long, value_name = "M")]
     pub friction_margin: Option<f64>,
+    /// Units of the phase boundaries' velocity and acceleration rows: si (rad/s, rad/s²;
+    /// the default) or spline (what a control point makes of them in the shortest
+    /// phase: their Jacobian entries then match the position rows'; climb's)
+    #[arg(long, value_enum)]
+    pub boundary_units: Option<crate::model::scenario::BoundaryUnits>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -506,6 +511,7 @@ impl PlanArgs {
             curvature: self.curvature,
             closure_anchor: self.closure_anchor,
             friction_margin: self.friction_margin,
+            boundary_units: self.boundary_units,
             ..Default::default()
         }
     }

@@ -67,6 +67,8 @@ pub struct PlannerFile {
     pub curvature: Option<Curvature>,
     pub closure_anchor: Option<ClosureAnchor>,
     pub friction_margin: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary_units: Option<BoundaryUnits>,
     /// Instants where every inequality of an interval is also a row at its exact value
     /// (besides the interval's ends). Written by the planner's dense refinement.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -133,6 +135,19 @@ pub enum ClosureAnchor {
     Boundary,
 }
 
+/// The units the phase boundaries' velocity and acceleration rows are scaled by
+/// (README, "The planner today", session 34).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundaryUnits {
+    /// rad/s and rad/s² (m/s, m/s² for frames): one unit of each.
+    Si,
+    /// What one control point's unit change makes of them in the shortest phase the
+    /// bounds allow, `p n / T_min` and `p (p − 1) n² / T_min²` (degree p, n intervals),
+    /// so that their Jacobian entries are of the position rows' order.
+    Spline,
+}
+
 /// How the planner models the Lagrangian's curvature (README, "The planner today").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -186,6 +201,7 @@ pub struct PlannerSettings {
     pub force_degree: usize,
     pub curvature: Curvature,
     pub closure_anchor: ClosureAnchor,
+    pub boundary_units: BoundaryUnits,
     /// The least planned friction margin (DESIGN.md's `(μ f_n − |f_t|) / (μ f_n)`):
     /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that
     /// share before it slips. 0 is the paper's cone.
@@ -215,6 +231,7 @@ impl Default for PlannerSettings {
             force_degree: 3,
             curvature: Curvature::Auto,
             closure_anchor: ClosureAnchor::Centre,
+            boundary_units: BoundaryUnits::Si,
             friction_margin: 0.0,
             exact_instants: Vec::new(),
         }
@@ -243,6 +260,7 @@ impl PlannerSettings {
             curvature: Some(self.curvature),
             closure_anchor: Some(self.closure_anchor),
             friction_margin: Some(self.friction_margin),
+            boundary_units: Some(self.boundary_units),
             exact_instants: (!self.exact_instants.is_empty()).then(|| self.exact_instants.clone()),
         }
     }
@@ -268,6 +286,7 @@ impl PlannerSettings {
             force_degree: p.force_degree.unwrap_or(d.force_degree),
             curvature: p.curvature.unwrap_or(d.curvature),
             closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
+            boundary_units: p.boundary_units.unwrap_or(d.boundary_units),
             friction_margin: p.friction_margin.unwrap_or(d.friction_margin),
             exact_instants: p.exact_instants.clone().unwrap_or_default(),
         };
@@ -718,6 +737,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         curvature: o.curvature.or(base.curvature),
         closure_anchor: o.closure_anchor.or(base.closure_anchor),
         friction_margin: o.friction_margin.or(base.friction_margin),
+        boundary_units: o.boundary_units.or(base.boundary_units),
         exact_instants: o
             .exact_instants
             .clone()

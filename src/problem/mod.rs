@@ -16,7 +16,9 @@ pub mod transcription;
 pub mod verify;
 
 use crate::error::{Error, Result};
-use crate::model::scenario::{BaseMode, ClosureAnchor, CostMode, Scenario, Transcription};
+use crate::model::scenario::{
+    BaseMode, BoundaryUnits, ClosureAnchor, CostMode, Scenario, Transcription,
+};
 use crate::scalar::{Dual, Scalar, Taylor};
 use crate::trajectory::params::ParamMap;
 use families::{
@@ -1088,6 +1090,23 @@ fn rest_implied_controls(sc: &Scenario, map: &ParamMap) -> Vec<usize> {
     out
 }
 
+/// The units of the velocity and acceleration rows of a boundary between `phases`
+/// (`planner.boundary_units`). In SI a control point's unit change moves a climb
+/// acceleration row by up to 3.4e4 against 1 for a position row (`examples/row_norms`),
+/// and those rows were the worst after climb's small steps (session 33).
+fn boundary_units(sc: &Scenario, phases: &[usize]) -> (f64, f64) {
+    match sc.planner.boundary_units {
+        BoundaryUnits::Si => (1.0, 1.0),
+        BoundaryUnits::Spline => {
+            let p = sc.planner.degree as f64;
+            phases.iter().fold((1.0f64, 1.0f64), |(v, a), &k| {
+                let rate = sc.phases[k].intervals as f64 / sc.phases[k].duration.min;
+                (v.max(p * rate), a.max(p * (p - 1.0) * rate * rate))
+            })
+        }
+    }
+}
+
 fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {
     let m = &sc.model;
     let n = sc.phases.len();
@@ -1098,24 +1117,29 @@ fn boundary_labels(sc: &Scenario, k: usize) -> Vec<(String, f64)> {
     }
     names.extend(m.joints.iter().map(|j| j.name.clone()));
     let mut out = Vec::new();
+    let adjacent: Vec<usize> = [k.checked_sub(1), (k < n).then_some(k)]
+        .into_iter()
+        .flatten()
+        .collect();
+    let (vel, acc) = boundary_units(sc, &adjacent);
     if k == 0 || k == n {
         let when = if k == 0 { "start" } else { "end" };
         for c in &names {
-            out.push((format!("{c} velocity at rest at {when}"), 1.0));
-            out.push((format!("{c} acceleration at rest at {when}"), 1.0));
+            out.push((format!("{c} velocity at rest at {when}"), vel));
+            out.push((format!("{c} acceleration at rest at {when}"), acc));
         }
         return out;
     }
     for c in &names {
-        for what in ["position", "velocity", "acceleration"] {
-            out.push((format!("{c} {what} continuous into phase {k}"), 1.0));
+        for (what, unit) in [("position", 1.0), ("velocity", vel), ("acceleration", acc)] {
+            out.push((format!("{c} {what} continuous into phase {k}"), unit));
         }
     }
     let (before, after) = (&sc.phases[k - 1], &sc.phases[k]);
     let frame_rows = |name: &str, how: &str, out: &mut Vec<(String, f64)>| {
-        for what in ["pose", "velocity", "acceleration"] {
+        for (what, unit) in [("pose", 1.0), ("velocity", vel), ("acceleration", acc)] {
             for a in ["x", "y", "θ"] {
-                out.push((format!("{name} {how}: {what} {a}"), 1.0));
+                out.push((format!("{name} {how}: {what} {a}"), unit));
             }
         }
     };

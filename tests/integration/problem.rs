@@ -1473,3 +1473,41 @@ fn a_foot_on_its_twins_target_is_held_by_equal_joints() {
     let ev = pb.evaluate(&pb.variables(&p), false);
     assert!(twin_rows.iter().any(|&r| ev.values[r].abs() > 1e-4));
 }
+
+/// `boundary_units = "spline"` (climb's) divides the boundaries' velocity and
+/// acceleration rows by what a control point makes of them in the shortest phase;
+/// position rows and SI scenarios keep unit scales.
+#[test]
+fn spline_boundary_units_scale_the_derivative_rows() {
+    use multicontact::model::scenario::BoundaryUnits;
+    let with = |units| {
+        let planner = PlannerFile {
+            boundary_units: Some(units),
+            ..Default::default()
+        };
+        Problem::new(scenario("climb", planner)).unwrap()
+    };
+    let (climb, spline) = (with(BoundaryUnits::Si), with(BoundaryUnits::Spline));
+    // Degree 7, 4 intervals in 0.2 s at the least beside every inner boundary but the
+    // first and the last (3 intervals).
+    let (p, rate) = (7.0, 4.0 / 0.2);
+    let scale = |pb: &Problem, label: &str| {
+        let r = pb.rows.iter().find(|r| r.label == label).unwrap();
+        assert_eq!(r.family, Family::Boundary);
+        r.scale
+    };
+    for (what, spline_unit) in [
+        ("position", 1.0),
+        ("velocity", p * rate),
+        ("acceleration", p * (p - 1.0) * rate * rate),
+    ] {
+        let label = format!("left_knee {what} continuous into phase 4");
+        assert_eq!(scale(&climb, &label), 1.0);
+        assert!((scale(&spline, &label) - spline_unit).abs() < 1e-9 * spline_unit);
+    }
+    let accel = "right_hand arrives at the end of phase 3: acceleration x";
+    assert!((scale(&spline, accel) - p * (p - 1.0) * rate * rate).abs() < 1e-6);
+    // The scenario file asks for them.
+    let sc = Scenario::load(&repo().join("scenarios/climb.toml")).unwrap();
+    assert_eq!(sc.planner.boundary_units, BoundaryUnits::Spline);
+}
