@@ -149,11 +149,13 @@ impl Closure {
         let twins = (0..sc.phases.len())
             .map(|k| {
                 let stances = &sc.phases[k].stances;
+                let bodies = Self::bodies(sc, k);
                 let mut out: Vec<Option<TwinJoints>> = Vec::new();
-                for (i, s) in stances[..Self::bodies(sc, k)].iter().enumerate() {
-                    // The partner's own pose must be held: the computed base's stance,
-                    // or an earlier body that keeps its pose rows.
-                    let holds = |p: usize| p >= out.len() || (p < i && out[p].is_none());
+                for (i, s) in stances[..bodies].iter().enumerate() {
+                    // The partner's own pose must be held: the computed base's stance
+                    // (its residual is minus the others' sum), or an earlier body that
+                    // keeps its pose rows.
+                    let holds = |p: usize| p >= bodies || (p < i && out[p].is_none());
                     let twin = (0..stances.len())
                         .filter(|&p| p != i && holds(p))
                         .filter(|&p| same_target(s.target, stances[p].target))

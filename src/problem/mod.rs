@@ -114,7 +114,7 @@ pub struct Problem {
     pub cost_blocks: Vec<Block>,
     pub n_residuals: usize,
     pub clearance: Clearance,
-    pub closure: Closure,
+    closure: Closure,
     bern: Vec<f64>,
     /// Bounds on the solver's variables: P's, then the epigraph variables' (at least
     /// `REMAINDER_FLOOR` of their function's unit).
