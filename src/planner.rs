@@ -1,6 +1,6 @@
 //! Planning: build the problem, choose an initial guess, solve, verify densely.
 
-use crate::model::scenario::{Curvature, ExactInstant};
+use crate::model::scenario::{Convexify, Curvature, ExactInstant};
 use crate::model::Scenario;
 use crate::problem::init::Init;
 use crate::problem::verify::Verification;
@@ -238,6 +238,7 @@ fn solve_once(
         max_iterations,
         curvature_window,
         deadline,
+        convexify_sum: problem.sc.planner.convexify == Convexify::Sum,
         ..Default::default()
     };
     let reference = problem.cost_reference();

@@ -489,6 +489,12 @@ pub struct PlanArgs {
     /// phase: their Jacobian entries then match the position rows'; climb's)
     #[arg(long, value_enum)]
     pub boundary_units: Option<crate::model::scenario::BoundaryUnits>,
+    /// How the computed curvature becomes the QP's convex model: blocks (each block's
+    /// semidefinite part; the default) or sum (the blocks whole, their sum made definite
+    /// where it is not: longer steps on climb, not the default until measured on every
+    /// motion)
+    #[arg(long, value_enum)]
+    pub convexify: Option<crate::model::scenario::Convexify>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -512,6 +518,7 @@ impl PlanArgs {
             closure_anchor: self.closure_anchor,
             friction_margin: self.friction_margin,
             boundary_units: self.boundary_units,
+            convexify: self.convexify,
             ..Default::default()
         }
     }

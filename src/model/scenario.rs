@@ -69,6 +69,8 @@ pub struct PlannerFile {
     pub friction_margin: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boundary_units: Option<BoundaryUnits>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convexify: Option<Convexify>,
     /// Instants where every inequality of an interval is also a row at its exact value
     /// (besides the interval's ends). Written by the planner's dense refinement.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -148,6 +150,18 @@ pub enum BoundaryUnits {
     Spline,
 }
 
+/// How the computed curvature blocks become the QP's convex model (README, "The
+/// planner today", session 36).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Convexify {
+    /// Each block's own semidefinite part (after its held rows' augmentation).
+    Blocks,
+    /// The blocks whole, their sum made semidefinite by flooring at 0 the negative pivots of
+    /// its LDLᵀ factorisation: negative curvature that other blocks carry is kept.
+    Sum,
+}
+
 /// How the planner models the Lagrangian's curvature (README, "The planner today").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -202,6 +216,7 @@ pub struct PlannerSettings {
     pub curvature: Curvature,
     pub closure_anchor: ClosureAnchor,
     pub boundary_units: BoundaryUnits,
+    pub convexify: Convexify,
     /// The least planned friction margin (DESIGN.md's `(μ f_n − |f_t|) / (μ f_n)`):
     /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that
     /// share before it slips. 0 is the paper's cone.
@@ -232,6 +247,7 @@ impl Default for PlannerSettings {
             curvature: Curvature::Auto,
             closure_anchor: ClosureAnchor::Centre,
             boundary_units: BoundaryUnits::Si,
+            convexify: Convexify::Blocks,
             friction_margin: 0.0,
             exact_instants: Vec::new(),
         }
@@ -261,6 +277,7 @@ impl PlannerSettings {
             closure_anchor: Some(self.closure_anchor),
             friction_margin: Some(self.friction_margin),
             boundary_units: Some(self.boundary_units),
+            convexify: Some(self.convexify),
             exact_instants: (!self.exact_instants.is_empty()).then(|| self.exact_instants.clone()),
         }
     }
@@ -287,6 +304,7 @@ impl PlannerSettings {
             curvature: p.curvature.unwrap_or(d.curvature),
             closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
             boundary_units: p.boundary_units.unwrap_or(d.boundary_units),
+            convexify: p.convexify.unwrap_or(d.convexify),
             friction_margin: p.friction_margin.unwrap_or(d.friction_margin),
             exact_instants: p.exact_instants.clone().unwrap_or_default(),
         };
@@ -738,6 +756,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         closure_anchor: o.closure_anchor.or(base.closure_anchor),
         friction_margin: o.friction_margin.or(base.friction_margin),
         boundary_units: o.boundary_units.or(base.boundary_units),
+        convexify: o.convexify.or(base.convexify),
         exact_instants: o
             .exact_instants
             .clone()

@@ -16,6 +16,9 @@ pub struct BlockBfgs {
     pub raw: Option<Vec<f64>>,
     /// Rows whose `½ σᵣ (aᵣ·d + cᵣ)²` is inside `b` (see `augment`), with their σᵣ.
     pub augmented: Vec<(usize, f64)>,
+    /// Whether the model is `raw` whole rather than `b`: set for all computed blocks at
+    /// once, when their sum is made definite as a whole (see `convexity`).
+    pub whole: bool,
     initialised: bool,
 }
 
@@ -31,6 +34,7 @@ impl BlockBfgs {
             b,
             raw: None,
             augmented: Vec::new(),
+            whole: false,
             initialised: false,
         }
     }
@@ -56,7 +60,16 @@ impl BlockBfgs {
             }
         }
         self.raw = Some(h.to_vec());
+        self.whole = false;
         self.initialised = true;
+    }
+
+    /// The model's own matrix (row-major over `vars`): `raw` when kept whole, else `b`.
+    pub fn model(&self) -> &[f64] {
+        match &self.raw {
+            Some(raw) if self.whole => raw,
+            _ => &self.b,
+        }
     }
 
     /// Takes a computed block over new `vars` (the locals, then columns its augmented
@@ -82,11 +95,13 @@ impl BlockBfgs {
             }
             q
         };
-        (form(&self.b), self.raw.as_deref().map(form))
+        (form(self.model()), self.raw.as_deref().map(form))
     }
 
     /// The update for the block's step `s` and gradient change `y` (both over `vars`).
     pub fn update(&mut self, s: &[f64], y: &[f64]) {
+        // A learned matrix is its own model.
+        self.whole = false;
         let n = self.vars.len();
         let ss: f64 = s.iter().map(|v| v * v).sum();
         if ss < 1e-20 {

@@ -432,7 +432,7 @@ fn describe_row(qp: &Qp, sol: &QpSolution, reduced: &[UnitRow], origins: &[Origi
 
 /// Ruiz's symmetric equilibration: D with every row and column of D K D at most 1 in
 /// magnitude and about 1 at its largest.
-fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
+pub(super) fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
     let n = k.n;
     let mut d = vec![1.0; n];
     for _ in 0..EQUILIBRATION_PASSES {

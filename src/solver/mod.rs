@@ -30,6 +30,7 @@
 
 mod augment;
 pub mod bfgs;
+mod convexity;
 mod curvature;
 mod eqp;
 mod filter;
@@ -164,6 +165,10 @@ pub struct Settings {
     /// Whether computed blocks are convexified along their held rows' normals before
     /// clipping (see `augment`).
     pub augment_curvature: bool,
+    /// Whether the computed blocks enter the model whole, their sum made definite by
+    /// [`convexity::floor_negative_pivots`], rather than each block's semidefinite part
+    /// (the planner's `convexify = "sum"`).
+    pub convexify_sum: bool,
     /// Whether step QPs leave out the rows and bounds far from binding (see
     /// [`SCREEN`]); the solution is the same either way.
     pub screen: bool,
@@ -210,6 +215,7 @@ impl Default for Settings {
             max_corrections: 3,
             curvature_window: None,
             augment_curvature: true,
+            convexify_sum: false,
             screen: true,
             deadline: None,
             active_set_newton: true,
@@ -376,6 +382,26 @@ fn solve_once<N: Nlp>(
     // comparing runs.
     let block_rows: Vec<Range<usize>> = blocks.iter().map(|(_, r)| r.clone()).collect();
     let mut curvature_at = CurvatureAt::new(blocks.len());
+    // The floored pivots' correction (see `convexity`), carried as the point's own
+    // Hessian, which the computed blocks otherwise leave empty.
+    let mut correction: Vec<(usize, usize, f64)> = Vec::new();
+    let convexify = |blocks: &mut [(BlockBfgs, Range<usize>)], correction: &mut Vec<_>| {
+        let t = Instant::now();
+        match convexity::floor_negative_pivots(blocks, n) {
+            Some(m) => {
+                if trace() {
+                    eprintln!(
+                        "  curvature: the sum's {} negative pivots floored at 0, {} entries ({:.0} ms)",
+                        m.negative_pivots,
+                        m.correction.len(),
+                        t.elapsed().as_secs_f64() * 1e3
+                    );
+                }
+                *correction = m.correction;
+            }
+            None => correction.clear(),
+        }
+    };
     let reuse_curvature = std::env::var_os("MULTICONTACT_NO_CURVATURE_REUSE").is_none();
     // The filter: (violation, cost) pairs no later iterate may be dominated by.
     let mut filter: Vec<(f64, f64)> = Vec::new();
@@ -392,6 +418,10 @@ fn solve_once<N: Nlp>(
             let held = st.augment_curvature.then(|| held_rows(&cur, &eq, &scale));
             set_computed(&mut blocks, &all, &hs, &locals, held.as_ref());
             cur.ev.hess.clear();
+            if st.convexify_sum {
+                convexify(&mut blocks, &mut correction);
+                cur.ev.hess = correction.clone();
+            }
             computed_curvature = true;
         }
     }
@@ -614,6 +644,14 @@ fn solve_once<N: Nlp>(
                 model += m;
                 raw += r.unwrap_or(m);
             }
+            // The point's own Hessian: empty, or the floored pivots' correction.
+            for &(i, j, v) in &cur.ev.hess {
+                model += if i == j {
+                    v * d[i] * d[i]
+                } else {
+                    2.0 * v * d[i] * d[j]
+                };
+            }
             eprintln!("  curvature along d: model {model:.3e} unclipped {raw:.3e}");
         }
         if trace() {
@@ -804,7 +842,7 @@ fn solve_once<N: Nlp>(
                     .collect();
                 let trial = at(trial_x, false);
                 if trace() {
-                    trace_split(nlp, &cur, &trial, &qp, &sol.x, mu);
+                    trace_split(nlp, &cur, &trial, &qp, &sol.x, mu, computed_curvature);
                 }
                 let verdict = judge(&trial);
                 (trial, verdict)
@@ -1014,11 +1052,15 @@ fn solve_once<N: Nlp>(
                             let held = st.augment_curvature.then(|| held_rows(&next, &eq, &scale));
                             set_computed(&mut blocks, &stale, &hs, &locals, held.as_ref());
                             curvature_at.record(&stale, (&locals, &block_rows), &next.x, &w, it);
+                            if st.convexify_sum {
+                                convexify(&mut blocks, &mut correction);
+                            }
                         }
                         // The blocks carry the cost's model now: clipping each block's sum,
                         // not the constraints' part alone, keeps the cost's curvature where
                         // it offsets the constraints' negative curvature.
                         next.ev.hess.clear();
+                        next.ev.hess.extend_from_slice(&correction);
                     }
                     // An NLP that cannot compute its curvature keeps learning it.
                     None => update_bfgs(nlp, &mut blocks, &cur, &next, &lam_b, &scale, learn_cost),
@@ -1248,7 +1290,15 @@ const CORRECTION_RATE: f64 = 0.25;
 
 /// Where a trial step's model failed: the cost's change against its quadratic model
 /// (gradient plus the cost's own Hessian), and the penalty's against its linearisation.
-fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], mu: f64) {
+fn trace_split<N: Nlp>(
+    nlp: &N,
+    cur: &Point,
+    trial: &Point,
+    qp: &Qp,
+    x: &[f64],
+    mu: f64,
+    computed: bool,
+) {
     let n = nlp.n();
     let lin: f64 = (0..n).map(|k| cur.ev.grad[k] * x[k]).sum();
     let mut quad = 0.0;
@@ -1281,7 +1331,7 @@ fn trace_split<N: Nlp>(nlp: &N, cur: &Point, trial: &Point, qp: &Qp, x: &[f64], 
         x[longest],
         trial.ev.f - cur.ev.f,
         // With computed curvature the cost's own Hessian is inside the blocks.
-        if cur.ev.hess.is_empty() {
+        if computed {
             lin + model_quad
         } else {
             lin + quad

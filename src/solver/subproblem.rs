@@ -207,21 +207,29 @@ pub(super) fn build_qp<N: Nlp>(
     )
 }
 
-/// The model's Hessian over d (upper-triangular entries): the cost's own curvature, the
-/// blocks' (their convex part, or with `unclipped` the computed matrices they were made
-/// from), and 1e-8 on the diagonal.
+/// The model's Hessian over d (upper-triangular entries): the point's own (the cost's
+/// curvature, or with whole blocks their sum's correction), the blocks' (their convex
+/// part, or with `unclipped` the computed matrices they were made from, and then no
+/// correction), and 1e-8 on the diagonal.
 pub(super) fn model_hessian(
     cur: &Point,
     blocks: &[(BlockBfgs, Range<usize>)],
     n: usize,
     unclipped: bool,
 ) -> Vec<(usize, usize, f64)> {
-    let mut p = cur.ev.hess.clone();
+    // With the blocks whole the point's Hessian is their sum's correction (see
+    // `convexity`), which the unclipped model leaves out.
+    let whole = blocks.iter().any(|(b, _)| b.whole);
+    let mut p = if unclipped && whole {
+        Vec::new()
+    } else {
+        cur.ev.hess.clone()
+    };
     for (b, _) in blocks {
         let k = b.vars.len();
         let m = match (&b.raw, unclipped) {
             (Some(raw), true) => raw,
-            _ => &b.b,
+            _ => b.model(),
         };
         for i in 0..k {
             for j in 0..k {

@@ -1408,3 +1408,73 @@ fn a_screen_that_misses_few_rows_is_kept_and_one_that_misses_many_dropped() {
     // However few it misses, the screen goes after its last screened solve.
     assert!(!drops_screen(MAX_SCREENED_SOLVES - 1, 1) && drops_screen(MAX_SCREENED_SOLVES, 1));
 }
+
+/// `min x² + (y − 5)²` on `x = 1`, its curvature along y split over two blocks, −1 and
+/// +3 (as a phase's intervals share its variables): each block clipped alone models 3
+/// against the true 2, and every step leaves a third of y's error; with the sum made
+/// definite as a whole (`convexify_sum`) the model is exact and one step lands.
+struct SplitCurvature;
+
+impl Nlp for SplitCurvature {
+    fn n(&self) -> usize {
+        2
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0; 2]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0; 2]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        true
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn blocks(&self) -> Vec<(Vec<usize>, Range<usize>)> {
+        vec![(vec![0, 1], 0..1), (vec![1], 1..1)]
+    }
+    fn eval(&self, v: &[f64], _: bool) -> NlpEval {
+        let (x, y) = (v[0], v[1]);
+        NlpEval {
+            f: x * x + (y - 5.0).powi(2),
+            grad: vec![2.0 * x, 2.0 * (y - 5.0)],
+            g: vec![x - 1.0],
+            jac: vec![(0, 0, 1.0)],
+            hess: vec![],
+        }
+    }
+    fn lagrangian_hessians(&self, _: &[f64], _: &[f64]) -> Option<Vec<Vec<f64>>> {
+        Some(vec![vec![2.0, 0.0, 0.0, -1.0], vec![3.0]])
+    }
+}
+
+#[test]
+fn a_definite_sum_of_indefinite_blocks_is_modelled_whole() {
+    let run = |convexify_sum: bool| {
+        let st = Settings {
+            max_iterations: 200,
+            curvature_window: Some(0),
+            initial_radius: 50.0,
+            max_radius: 100.0,
+            augment_curvature: false,
+            active_set_newton: false,
+            restart_after: None,
+            convexify_sum,
+            ..Default::default()
+        };
+        let r = solve(&SplitCurvature, &[1.0, 0.0], &st, |_| true);
+        assert_converged(&r);
+        assert!((r.x[1] - 5.0).abs() < 1e-6, "{:?}", r.x);
+        r.iterations
+    };
+    let (blocks, sum) = (run(false), run(true));
+    assert!(sum <= 3, "whole: {sum} iterations");
+    assert!(
+        blocks > sum + 3,
+        "clipped per block: {blocks} against {sum}"
+    );
+}
