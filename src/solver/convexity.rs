@@ -125,6 +125,7 @@ pub(super) fn floor_negative_pivots(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
 
     fn block(vars: Vec<usize>, h: &[f64]) -> (BlockBfgs, Range<usize>) {
         let mut b = BlockBfgs::new(vars, 1.0);
@@ -138,8 +139,8 @@ mod tests {
         blocks: &[(BlockBfgs, Range<usize>)],
         c: &[(usize, usize, f64)],
         n: usize,
-    ) -> nalgebra::DMatrix<f64> {
-        let mut m = nalgebra::DMatrix::from_diagonal_element(n, n, DIAGONAL);
+    ) -> DMatrix<f64> {
+        let mut m = DMatrix::from_diagonal_element(n, n, DIAGONAL);
         for (b, _) in blocks {
             let k = b.vars.len();
             for i in 0..k {
@@ -157,6 +158,20 @@ mod tests {
         m
     }
 
+    /// The mended model's dense matrix, the count of negative pivots and of correction
+    /// entries.
+    fn mend(blocks: &mut [(BlockBfgs, Range<usize>)], n: usize) -> (DMatrix<f64>, usize, usize) {
+        let Mended {
+            correction,
+            negative_pivots,
+        } = floor_negative_pivots(blocks, n).unwrap();
+        (
+            dense(blocks, &correction, n),
+            negative_pivots,
+            correction.len(),
+        )
+    }
+
     #[test]
     fn negative_curvature_another_block_carries_is_kept_whole() {
         // Over x₀: one block curves −1, the other +3; the sum (2) is definite.
@@ -164,13 +179,10 @@ mod tests {
             block(vec![0, 1], &[-1.0, 0.0, 0.0, 1.0]),
             block(vec![0], &[3.0]),
         ];
-        let Mended {
-            correction: c,
-            negative_pivots: k,
-        } = floor_negative_pivots(&mut blocks, 2).unwrap();
-        assert_eq!((c.len(), k), (0, 0));
+        let (m, k, entries) = mend(&mut blocks, 2);
+        assert_eq!((entries, k), (0, 0));
         assert_eq!(blocks[0].0.model()[0], -1.0);
-        assert!((dense(&blocks, &c, 2)[(0, 0)] - 2.0).abs() < 1e-7);
+        assert!((m[(0, 0)] - 2.0).abs() < 1e-7);
     }
 
     #[test]
@@ -182,12 +194,9 @@ mod tests {
             block(vec![0, 1], &[-4.0, 0.5, 0.5, 1.0]),
             block(vec![0], &[1.0]),
         ];
-        let Mended {
-            correction: c,
-            negative_pivots: k,
-        } = floor_negative_pivots(&mut blocks, 2).unwrap();
+        let (m, k, entries) = mend(&mut blocks, 2);
         assert_eq!(k, 1);
-        let m = dense(&blocks, &c, 2);
+        assert!(entries > 0);
         let eig = nalgebra::SymmetricEigen::new(m.clone()).eigenvalues;
         assert!(eig.min().abs() < 1e-7, "{eig}");
         assert!(eig.max() > 1.0, "{eig}");
@@ -206,12 +215,9 @@ mod tests {
             block(vec![1], &[-1.0]),
             block(vec![2], &[5.0]),
         ];
-        let Mended {
-            correction: c,
-            negative_pivots: k,
-        } = floor_negative_pivots(&mut blocks, 3).unwrap();
+        let (m, k, entries) = mend(&mut blocks, 3);
         assert_eq!(k, 1);
-        let m = dense(&blocks, &c, 3);
+        assert!(entries > 0);
         assert!((m[(0, 0)] - 2.0).abs() < 1e-7);
         assert!(m[(1, 1)].abs() < 1e-12, "{}", m[(1, 1)]);
         assert!((m[(2, 2)] - 5.0).abs() < 1e-7);

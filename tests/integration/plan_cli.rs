@@ -137,6 +137,61 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
     );
 }
 
+/// `--convexify sum` (the computed blocks whole, their sum made semidefinite; it acts
+/// on the computed curvature, hence `--curvature computed`) plans the short motion to
+/// the same optimum as each block's own semidefinite part, and the plan records it; an
+/// unknown value is bad input.
+#[test]
+fn the_whole_sum_curvature_model_plans_the_short_motion_to_the_same_cost() {
+    let dir = temp_dir("plan-convexify");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let plan = |convexify: &str| {
+        let out = dir.join(format!("{convexify}.plan.json"));
+        let (code, stdout, err) = run(
+            &[
+                "plan",
+                fixture.to_str().unwrap(),
+                "--curvature",
+                "computed",
+                "--convexify",
+                convexify,
+                "-o",
+                out.to_str().unwrap(),
+                "--json",
+                "-",
+                "-q",
+            ],
+            &dir,
+        );
+        assert_eq!(code, 0, "{convexify}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        assert_eq!(v["status"], "converged", "{convexify}");
+        (v["cost"].as_f64().unwrap(), out)
+    };
+    let ((blocks, _), (sum, out)) = (plan("blocks"), plan("sum"));
+    assert!(
+        (sum - blocks).abs() <= 1e-6 * blocks,
+        "{sum} against {blocks}"
+    );
+    let (_, sc) = PlanFile::load(&out).unwrap();
+    assert_eq!(
+        sc.planner.convexify,
+        multicontact::model::scenario::Convexify::Sum
+    );
+    let (code, _, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--convexify",
+            "whole",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("whole") && err.contains("convexify"), "{err}");
+}
+
 #[test]
 fn a_plan_that_does_not_converge_exits_one_and_is_still_written() {
     let dir = temp_dir("plan-limit");
