@@ -490,9 +490,9 @@ pub struct PlanArgs {
     #[arg(long, value_enum)]
     pub boundary_units: Option<crate::model::scenario::BoundaryUnits>,
     /// How the computed curvature becomes the QP's convex model: blocks (each block's
-    /// semidefinite part; the default) or sum (the blocks whole, their sum made definite
-    /// where it is not: longer steps on climb, not the default until measured on every
-    /// motion)
+    /// semidefinite part; the default) or sum (the blocks whole, their sum made
+    /// semidefinite where it is not: lower costs on climb and walk, but more iterations
+    /// on walk; README, "The planner today", session 36)
     #[arg(long, value_enum)]
     pub convexify: Option<crate::model::scenario::Convexify>,
     #[command(flatten)]

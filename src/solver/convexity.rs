@@ -20,13 +20,10 @@
 //! 125-198 negative pivots of 4 534) and its steps stayed 1e-3.
 
 use super::bfgs::BlockBfgs;
-use super::eqp::equilibration;
+use super::eqp::equilibrated_ldl;
+use super::subproblem::push_blocks;
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 use std::ops::Range;
-
-/// The diagonal the step QP adds to its model (see `model_hessian`).
-const DIAGONAL: f64 = 1e-8;
 
 /// What makes the sum of the whole blocks definite.
 pub(super) struct Mended {
@@ -57,39 +54,11 @@ pub(super) fn floor_negative_pivots(
         }
         None
     };
-    let (mut r, mut c, mut v) = (vec![], vec![], vec![]);
-    for (b, _) in blocks.iter() {
-        let k = b.vars.len();
-        let m = b.model();
-        for i in 0..k {
-            for j in 0..k {
-                let (gi, gj) = (b.vars[i], b.vars[j]);
-                if gi <= gj {
-                    r.push(gi);
-                    c.push(gj);
-                    v.push(m[i * k + j]);
-                }
-            }
-        }
-    }
-    r.extend(0..n);
-    c.extend(0..n);
-    v.extend(std::iter::repeat_n(DIAGONAL, n));
-    let a = CscMatrix::new_from_triplets(n, n, r, c, v);
-    let e = equilibration(&a);
-    let mut scaled = a.clone();
-    for j in 0..n {
-        for p in a.colptr[j]..a.colptr[j + 1] {
-            scaled.nzval[p] *= e[a.rowval[p]] * e[j];
-        }
-    }
-    let Ok(settings) = QDLDLSettingsBuilder::default()
-        .regularize_enable(false)
-        .build()
-    else {
-        return fallback(blocks);
-    };
-    let Ok(ldl) = QDLDLFactorisation::new(&scaled, Some(settings)) else {
+    let mut upper = Vec::new();
+    push_blocks(&mut upper, blocks, n, false);
+    let (r, (c, v)): (Vec<usize>, (Vec<usize>, Vec<f64>)) =
+        upper.into_iter().map(|(i, j, x)| (i, (j, x))).unzip();
+    let Ok((e, ldl)) = equilibrated_ldl(&CscMatrix::new_from_triplets(n, n, r, c, v)) else {
         return fallback(blocks);
     };
     if ldl.D.iter().any(|d| !d.is_finite()) || ldl.L.nzval.iter().any(|l| !l.is_finite()) {
@@ -125,6 +94,7 @@ pub(super) fn floor_negative_pivots(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::subproblem::MODEL_DIAGONAL;
     use nalgebra::DMatrix;
 
     fn block(vars: Vec<usize>, h: &[f64]) -> (BlockBfgs, Range<usize>) {
@@ -140,7 +110,7 @@ mod tests {
         c: &[(usize, usize, f64)],
         n: usize,
     ) -> DMatrix<f64> {
-        let mut m = DMatrix::from_diagonal_element(n, n, DIAGONAL);
+        let mut m = DMatrix::from_diagonal_element(n, n, MODEL_DIAGONAL);
         for (b, _) in blocks {
             let k = b.vars.len();
             for i in 0..k {

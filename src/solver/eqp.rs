@@ -268,19 +268,7 @@ fn solve_kkt(
     // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the diagonal) it
     // counted 601 positive pivots where a dense eigendecomposition found the 611 of a
     // definite null space.
-    let d = equilibration(k);
-    let mut scaled = k.clone();
-    for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            scaled.nzval[p] *= d[k.rowval[p]] * d[j];
-        }
-    }
-    let settings = QDLDLSettingsBuilder::default()
-        .regularize_enable(false)
-        .build()
-        .map_err(|e| Refused::Factorisation(e.to_string()))?;
-    let mut ldl = QDLDLFactorisation::new(&scaled, Some(settings))
-        .map_err(|e| Refused::Factorisation(e.to_string()))?;
+    let (d, mut ldl) = equilibrated_ldl(k).map_err(Refused::Factorisation)?;
     // Positive definite on the rows' null space, with the rows independent: as many
     // positive pivots as free variables, and every pivot nonzero.
     if ldl.D.iter().any(|d| *d == 0.0 || !d.is_finite()) {
@@ -430,9 +418,29 @@ fn describe_row(qp: &Qp, sol: &QpSolution, reduced: &[UnitRow], origins: &[Origi
     }
 }
 
+/// The LDLᵀ factorisation of `D K D` (upper triangle; `D` from [`equilibration`], which
+/// keeps K's inertia), unregularised, with `D`.
+pub(super) fn equilibrated_ldl(
+    k: &CscMatrix<f64>,
+) -> Result<(Vec<f64>, QDLDLFactorisation<f64>), String> {
+    let d = equilibration(k);
+    let mut scaled = k.clone();
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            scaled.nzval[p] *= d[k.rowval[p]] * d[j];
+        }
+    }
+    let settings = QDLDLSettingsBuilder::default()
+        .regularize_enable(false)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let ldl = QDLDLFactorisation::new(&scaled, Some(settings)).map_err(|e| e.to_string())?;
+    Ok((d, ldl))
+}
+
 /// Ruiz's symmetric equilibration: D with every row and column of D K D at most 1 in
 /// magnitude and about 1 at its largest.
-pub(super) fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
+fn equilibration(k: &CscMatrix<f64>) -> Vec<f64> {
     let n = k.n;
     let mut d = vec![1.0; n];
     for _ in 0..EQUILIBRATION_PASSES {

@@ -225,6 +225,21 @@ pub(super) fn model_hessian(
     } else {
         cur.ev.hess.clone()
     };
+    push_blocks(&mut p, blocks, n, unclipped);
+    p
+}
+
+/// The diagonal the model adds to its blocks: definite wherever they are semidefinite.
+pub(super) const MODEL_DIAGONAL: f64 = 1e-8;
+
+/// Appends the blocks' upper-triangular entries (their models, or with `unclipped` the
+/// computed matrices they were made from) and [`MODEL_DIAGONAL`] over `n` variables.
+pub(super) fn push_blocks(
+    p: &mut Vec<(usize, usize, f64)>,
+    blocks: &[(BlockBfgs, Range<usize>)],
+    n: usize,
+    unclipped: bool,
+) {
     for (b, _) in blocks {
         let k = b.vars.len();
         let m = match (&b.raw, unclipped) {
@@ -240,10 +255,7 @@ pub(super) fn model_hessian(
             }
         }
     }
-    for i in 0..n {
-        p.push((i, i, 1e-8));
-    }
-    p
+    p.extend((0..n).map(|i| (i, i, MODEL_DIAGONAL)));
 }
 
 /// How far variable `i` may move up and down in the QP: to its bound, and at most
