@@ -216,26 +216,62 @@ pub fn newton_step(
                 .expect("every free variable's diagonal is stored")
         })
         .collect();
-    let mut refused = None;
-    let mut inaccurate = 0;
-    for &shift in SHIFTS {
+    if std::env::var_os("MULTICONTACT_PROBE").is_some() {
+        let scale: Vec<f64> = free.iter().map(|&c| metric[c].powf(-0.5)).collect();
+        let q: Vec<f64> = (0..nf).map(|k| rhs[k]).collect();
+        probe_null_space(&unshifted, nf, &q, &scale, &free);
+    }
+    let solve_at = |shift: f64| {
         let mut k = unshifted.clone();
         for (&p, &c) in diagonal.iter().zip(&free) {
             k.nzval[p] += shift * metric[c];
         }
-        match solve_kkt(&k, &rhs, nf, &norms) {
-            Ok(y) => {
-                let mut x = sol.x.clone();
-                for (k, &c) in free.iter().enumerate() {
-                    x[c] = y[k];
+        solve_kkt(&k, &rhs, nf, &norms).map(|y| {
+            let mut x = sol.x.clone();
+            for (k, &c) in free.iter().enumerate() {
+                x[c] = y[k];
+            }
+            Newton { x, shift }
+        })
+    };
+    let mut refused = None;
+    let mut inaccurate = 0;
+    for (i, &shift) in SHIFTS.iter().enumerate() {
+        match solve_at(shift) {
+            Ok(step) => {
+                // The ladder's decades overshoot by up to tenfold, and every direction
+                // whose curvature is below the shift is damped by it: climb's active
+                // null space curved down by 1.03e-4 along a phase duration (session 37's
+                // probe), so 1e-3 was taken where 3.2e-4 lifts it. One half-decade
+                // back, unless the rung below was 0 (then this one is 1e-8).
+                let below = if i > 0 { SHIFTS[i - 1] } else { 0.0 };
+                if below > 0.0 {
+                    if let Ok(finer) = solve_at((below * shift).sqrt()) {
+                        return Ok(finer);
+                    }
                 }
-                return Ok(Newton { x, shift });
+                return Ok(step);
             }
             // A zero pivot is a singular matrix: the curvature on the null space is
             // zero somewhere, and a larger shift lifts it too. An inaccurate solve
             // twice running is not the curvature's doing: on walk every shift then
             // failed alike (rows left 3e-4 off), ten factorisations per iteration.
             Err(why) => {
+                if let (
+                    Refused::Inertia {
+                        positive,
+                        free,
+                        rows,
+                    },
+                    true,
+                ) = (&why, super::trace())
+                {
+                    // How many directions of the active rows' null space (or dependent
+                    // rows) the curvature leaves non-positive at this shift.
+                    eprintln!(
+                        "  kkt inertia at shift {shift:.0e}: {positive} positive pivots for {free} variables and {rows} rows"
+                    );
+                }
                 if let Refused::Residual { row, .. } = why {
                     if inaccurate == 0 && super::trace() {
                         describe_row(qp, sol, &reduced, &origins, row);
@@ -252,6 +288,71 @@ pub fn newton_step(
         }
     }
     Err(refused.expect("at least one shift"))
+}
+
+/// Diagnostic (`MULTICONTACT_PROBE`): the smallest eigenvalues of the curvature on the
+/// active rows' null space, in the region's metric (variables over their scales), with
+/// the gradient's component along each eigenvector. The null space is spanned by the
+/// eigenvectors of `AᵀA` below 1e-12 of its largest eigenvalue, and the curvature is
+/// `Zᵀ H Z` on it (a Debreu sum `H + σAᵀA` instead puts σ‖A‖² into the eigenvalues'
+/// round-off, 3e-4 on climb). Dense: minutes on climb.
+fn probe_null_space(
+    k: &CscMatrix<f64>,
+    nf: usize,
+    minus_grad: &[f64],
+    scale: &[f64],
+    free: &[usize],
+) {
+    use nalgebra::{DMatrix, SymmetricEigen};
+    let t = std::time::Instant::now();
+    let mut h = DMatrix::<f64>::zeros(nf, nf);
+    let nr = k.n - nf;
+    let mut a = DMatrix::<f64>::zeros(nr, nf);
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            let (i, v) = (k.rowval[p], k.nzval[p]);
+            if j < nf {
+                let v = v * scale[i] * scale[j];
+                h[(i, j)] += v;
+                if i != j {
+                    h[(j, i)] += v;
+                }
+            } else if i < nf {
+                a[(j - nf, i)] = v * scale[i];
+            }
+        }
+    }
+    let hmax = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let range = SymmetricEigen::new(a.transpose() * &a);
+    let top = range.eigenvalues.iter().fold(0.0f64, |m, v| m.max(*v));
+    let null: Vec<usize> = (0..nf)
+        .filter(|&i| range.eigenvalues[i] < 1e-12 * top)
+        .collect();
+    let z = range.eigenvectors.select_columns(&null);
+    let reduced = SymmetricEigen::new(z.transpose() * &h * &z);
+    let mut order: Vec<usize> = (0..null.len()).collect();
+    order.sort_by(|&x, &y| reduced.eigenvalues[x].total_cmp(&reduced.eigenvalues[y]));
+    let g = DMatrix::from_iterator(nf, 1, (0..nf).map(|i| -minus_grad[i] * scale[i]));
+    let zg = z.transpose() * &g;
+    eprintln!(
+        "  probe: {nf} variables, {nr} rows, null space {}, max curvature {hmax:.2e}, |g| {:.2e}, |Zᵀg| {:.2e} ({:.0} s)",
+        null.len(),
+        g.norm(),
+        zg.norm(),
+        t.elapsed().as_secs_f64()
+    );
+    for &e in order.iter().take(12) {
+        let v = &z * reduced.eigenvectors.column(e);
+        let av = (&a * &v).norm();
+        let gv = (g.transpose() * &v)[(0, 0)];
+        let at = (0..nf)
+            .max_by(|&x, &y| v[x].abs().total_cmp(&v[y].abs()))
+            .unwrap_or(0);
+        eprintln!(
+            "  probe: eigenvalue {:+.3e}, |A v| {av:.1e}, g·v {gv:+.2e}, largest at variable {} ({:+.2})",
+            reduced.eigenvalues[e], free[at], v[at]
+        );
+    }
 }
 
 /// The solution of `K y = rhs` for a KKT matrix over `nf` variables, when its inertia
@@ -726,8 +827,19 @@ mod tests {
     #[test]
     fn slight_negative_curvature_on_the_null_space_is_lifted_by_the_smallest_shift() {
         // On x₁ + x₂ = 1 the curvature is 2 − 2·1.000001 = −2e-6 along (1, −1), −1e-6
-        // per unit: the first shift (1e-6 ρ, ρ = 1) leaves it at 0, the second lifts it.
+        // per unit: the shift 1e-6 (ρ = 1) leaves it at 0, the next rung lifts it.
         let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_001), (2, 2, 1.0)];
+        let p = qp(h.clone());
+        let sol = solution(vec![0.0, 0.5, 0.5]);
+        let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
+        // 1e-5 lifts it, and so does the half-decade below, √(1e-6 · 1e-5).
+        assert_eq!(step.shift, (1e-6f64 * 1e-5).sqrt());
+    }
+
+    #[test]
+    fn a_half_decade_that_does_not_lift_the_curvature_leaves_the_full_rung() {
+        // −5e-6 per unit along (1, −1): 1e-5 lifts it, √(1e-6 · 1e-5) ≈ 3.2e-6 does not.
+        let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_005), (2, 2, 1.0)];
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
         let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
