@@ -45,6 +45,12 @@ const ROW_REGULARISATION: f64 = 1e-12;
 /// multiplier δ would add). The scaled cost is of order 1.
 const SHIFTS: &[f64] = &[0.0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0];
 
+/// Log-scale bisections of the shift between the ladder's rung that worked and the one
+/// below: one leaves it within 10^½ ≈ 3.2× of the smallest that works there. (Two, on
+/// climb's 40 warm iterations, ended at 3 344.3630 against one's 3 344.3578 and the
+/// plain ladder's 3 344.3635: within what one run's path differs from another's.)
+const SHIFT_BISECTIONS: usize = 1;
+
 /// The augmentation's weight ρ (rows scaled to their units, the cost to about 1; see
 /// [`newton_step`]).
 const AUGMENTATION: f64 = 1.0;
@@ -242,15 +248,20 @@ pub fn newton_step(
                 // The ladder's decades overshoot by up to tenfold, and every direction
                 // whose curvature is below the shift is damped by it: climb's active
                 // null space curved down by 1.03e-4 along a phase duration (session 37's
-                // probe), so 1e-3 was taken where 3.2e-4 lifts it. One half-decade
-                // back, unless the rung below was 0 (then this one is 1e-8).
+                // probe), so 1e-3 was taken where 3.2e-4 lifts it. Bisected in log
+                // scale towards the rung below, unless that was 0 (then this is 1e-8).
                 let below = if i > 0 { SHIFTS[i - 1] } else { 0.0 };
+                let (mut lo, mut hi, mut best) = (below, shift, step);
                 if below > 0.0 {
-                    if let Ok(finer) = solve_at((below * shift).sqrt()) {
-                        return Ok(finer);
+                    for _ in 0..SHIFT_BISECTIONS {
+                        let mid = (lo * hi).sqrt();
+                        match solve_at(mid) {
+                            Ok(finer) => (hi, best) = (mid, finer),
+                            Err(_) => lo = mid,
+                        }
                     }
                 }
-                return Ok(step);
+                return Ok(best);
             }
             // A zero pivot is a singular matrix: the curvature on the null space is
             // zero somewhere, and a larger shift lifts it too. An inaccurate solve
@@ -832,13 +843,17 @@ mod tests {
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
         let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
-        // 1e-5 lifts it, and so does the half-decade below, √(1e-6 · 1e-5).
-        assert_eq!(step.shift, (1e-6f64 * 1e-5).sqrt());
+        // 1e-5 lifts it, and so does the half-decade below, 10^-5.5 (1e-6 does not).
+        assert!(
+            (step.shift - 10f64.powf(-5.5)).abs() < 1e-12,
+            "{}",
+            step.shift
+        );
     }
 
     #[test]
     fn a_half_decade_that_does_not_lift_the_curvature_leaves_the_full_rung() {
-        // −5e-6 per unit along (1, −1): 1e-5 lifts it, √(1e-6 · 1e-5) ≈ 3.2e-6 does not.
+        // −5e-6 per unit along (1, −1): 1e-5 lifts it, 10^-5.5 ≈ 3.2e-6 does not.
         let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_005), (2, 2, 1.0)];
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
