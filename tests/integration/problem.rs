@@ -1511,3 +1511,61 @@ fn spline_boundary_units_scale_the_derivative_rows() {
     let sc = Scenario::load(&repo().join("scenarios/climb.toml")).unwrap();
     assert_eq!(sc.planner.boundary_units, BoundaryUnits::Spline);
 }
+
+/// Climb in case 1 (β = 1), which the paper reports infeasible without internal forces
+/// (Sec. IV-D), holds every friction cone in ours: the committed plan of session 37's
+/// 149 cold iterations, verified densely. F1 with α = 10 weighs a tangential force's
+/// square ten times a normal one's, so the uniform weights already press the hand into
+/// the wall against the feet; with the same joints and α = 1 that squeeze shrinks and
+/// the cones break.
+#[test]
+fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
+    let path = repo().join("validation/plans/climb_case1.plan.json");
+    let (pf, sc) = multicontact::log::read::load_plan(&path).expect("the committed plan");
+    assert_eq!(sc.name, "climb");
+    assert_eq!(sc.planner.case, 1);
+    assert_eq!(sc.planner.tangential_weight, 10.0);
+    let mut unit = sc.clone();
+    let pb = Problem::new(sc).unwrap();
+    let v = pb.verify(&pf.parameters, 201);
+    assert_eq!(v.friction.violation, 0.0, "{:?}", v.friction);
+    assert_eq!(v.torque.violation, 0.0, "{:?}", v.torque);
+    assert_eq!(v.joint_position.violation, 0.0);
+    assert_eq!(v.joint_velocity.violation, 0.0);
+    assert!(
+        v.closure_position.violation <= 1e-4,
+        "{:?}",
+        v.closure_position
+    );
+    assert!(v.closure_angle.violation <= 1e-4, "{:?}", v.closure_angle);
+    // The squeeze: at the motion's start the hand's normal force on the wall is
+    // horizontal and the feet's horizontal forces oppose it.
+    let hand = pb
+        .sc
+        .model
+        .contacts
+        .iter()
+        .position(|c| c.name == "left_hand")
+        .unwrap();
+    let mut r = multicontact::sim::reference::Reference::new(&pb, &pf.parameters);
+    let s = r.sample(0.0);
+    let (mut hand_fx, mut hand_fn, mut others_fx) = (0.0, 0.0, 0.0);
+    for p in &s.points {
+        if p.body == hand {
+            hand_fx += p.force[0];
+            hand_fn += p.normal;
+        } else {
+            others_fx += p.force[0];
+        }
+    }
+    assert!(hand_fn > 200.0, "the hand's normal force {hand_fn} N");
+    assert!(
+        hand_fx < -200.0 && others_fx > 200.0,
+        "{hand_fx} N against {others_fx} N"
+    );
+    unit.planner.tangential_weight = 1.0;
+    let pb1 = Problem::new(unit).unwrap();
+    let v1 = pb1.verify(&pf.parameters, 201);
+    // 256.6 N at the right hand in phase 7.
+    assert!(v1.friction.violation > 10.0, "{:?}", v1.friction);
+}
