@@ -432,6 +432,28 @@ fn solve_once<N: Nlp>(
         .and_then(|v| v.parse::<f64>().ok())
         .unwrap_or(TOLERATED)
         * st.feasibility_tol;
+    // The infeasibility certificate at a point (see `linearly_infeasible`), once per point:
+    // at the ceiling without one, the rejected steps that follow share it.
+    let certify = |cur: &Point, certified: &mut Option<(Vec<f64>, bool)>| -> bool {
+        if let Some((x, verdict)) = certified.as_ref() {
+            if *x == cur.x {
+                return *verdict;
+            }
+        }
+        let verdict = linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
+            certificate_qp(
+                nlp,
+                cur,
+                &eq,
+                &scale,
+                (&lo, &hi),
+                st.initial_radius,
+                tolerated,
+            )
+        });
+        *certified = Some((cur.x.clone(), verdict));
+        verdict
+    };
     let mut timed_out = false;
     // The best stationarity on the computed curvature, and when it last halved.
     let (mut best_stationarity, mut best_at) = (f64::INFINITY, 0);
@@ -555,6 +577,15 @@ fn solve_once<N: Nlp>(
                     "  qp failed: {:?} at radius {radius:.1e}, penalty {mu:.1e}",
                     sol.status
                 );
+            }
+            // At the penalty's ceiling the failing QP is a feasibility problem that the
+            // weight 1e9 has made ill-conditioned: whether the rows can be met at all is
+            // asked of the certificate's own, cost-free problem, once per point.
+            if mu >= st.max_penalty && violation(nlp, &cur.gs) > st.feasibility_tol {
+                if certify(&cur, &mut certified) {
+                    status = Status::Infeasible;
+                    break;
+                }
             }
             radius *= 0.25;
             qp_failures += 1;
@@ -1092,8 +1123,7 @@ fn solve_once<N: Nlp>(
             // robust retry).
             mu = (4.0 * lam_sat).max(mu / 10.0).max(st.initial_penalty);
         }
-        // The QP at the penalty's ceiling: a feasibility problem, for the steering rule
-        // and the infeasibility certificate.
+        // The QP at the penalty's ceiling: a feasibility problem, for the steering rule.
         let feasibility_qp = |radius: f64, reach: f64, forced: &[bool]| {
             build_qp(
                 nlp,
@@ -1160,18 +1190,7 @@ fn solve_once<N: Nlp>(
             // the initial region removed 90 % of the violation (the dense verifier found
             // every family within its tolerance).
             let check = violation(nlp, &cur.gs) > st.feasibility_tol && mu >= st.max_penalty;
-            // One certificate per point: at the ceiling without one, the rejected steps
-            // that follow share it (a full-region QP, walk's largest).
-            let known = certified.as_ref().filter(|(x, _)| *x == cur.x).map(|c| c.1);
-            let infeasible = check
-                && known.unwrap_or_else(|| {
-                    let r = st.initial_radius;
-                    let verdict = linearly_infeasible(penalty_sum(nlp, &cur.gs), || {
-                        feasibility_qp(r, r, &vec![false; m])
-                    });
-                    certified = Some((cur.x.clone(), verdict));
-                    verdict
-                });
+            let infeasible = check && certify(&cur, &mut certified);
             if infeasible {
                 status = Status::Infeasible;
                 break;

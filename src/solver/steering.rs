@@ -24,8 +24,8 @@ pub(super) fn steer_up(theta: f64, slack: f64, feasibility: impl FnOnce() -> (Qp
     reachable <= 1e-6 * (1.0 + theta) || theta - slack < STEER_FRACTION * reachable
 }
 
-/// Whether the rows, linearised in the QP that `feasibility` builds (at the penalty's
-/// ceiling, in a region of the initial size), cannot be met better than by
+/// Whether the rows, linearised in the QP that `feasibility` builds
+/// ([`certificate_qp`], in a region of the initial size), cannot be met better than by
 /// [`INFEASIBLE_REDUCTION`] of their violation `theta`: at a stationary point of the
 /// violation the linearisation offers no decrease in any region.
 pub(super) fn linearly_infeasible(theta: f64, feasibility: impl FnOnce() -> (Qp, RowMap)) -> bool {
@@ -53,6 +53,50 @@ fn least_violation(feasibility: impl FnOnce() -> (Qp, RowMap)) -> Option<f64> {
 
 /// See [`linearly_infeasible`].
 pub(super) const INFEASIBLE_REDUCTION: f64 = 0.1;
+
+/// The infeasibility certificate's problem at `cur`: the least linearised violation in a
+/// region of `radius`, with no cost (an LP but for the model's diagonal), every row in
+/// reach. The step QP at the penalty's ceiling weighs its slacks 1e9 against a cost of
+/// order 1: on climb in case 1 with α = 1 (session 37) Clarabel stopped at its iteration
+/// limit on every such QP (100-134 s each) and no certificate ever came.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn certificate_qp<N: Nlp>(
+    nlp: &N,
+    cur: &Point,
+    eq: &[bool],
+    scale: &[f64],
+    (lo, hi): (&[f64], &[f64]),
+    radius: f64,
+    tolerated: f64,
+) -> (Qp, RowMap) {
+    let bare = Point {
+        x: cur.x.clone(),
+        gs: cur.gs.clone(),
+        ev: NlpEval {
+            f: 0.0,
+            grad: vec![0.0; cur.x.len()],
+            g: Vec::new(),
+            jac: cur.ev.jac.clone(),
+            hess: Vec::new(),
+        },
+    };
+    let all = vec![false; cur.gs.len()];
+    build_qp(
+        nlp,
+        &bare,
+        &[],
+        eq,
+        scale,
+        lo,
+        hi,
+        radius,
+        1.0,
+        radius,
+        &all,
+        None,
+        tolerated,
+    )
+}
 
 /// The share of the violation decrease reachable in the region that the step must
 /// achieve before the penalty stays put.

@@ -1478,3 +1478,76 @@ fn a_definite_sum_of_indefinite_blocks_is_modelled_whole() {
         "clipped per block: {blocks} against {sum}"
     );
 }
+
+/// `x + 1 ≤ 0` and `1 − 2x ≤ 0`, under a steep cost `10⁴ x`: from x = 0 the rows are
+/// violated by 2 in all, and in the region |x| ≤ 0.5 their linearisation can be met to
+/// 1.5 (at x = 0.5), a quarter less, so the point is no certificate of infeasibility.
+struct SteepContradiction;
+
+impl Nlp for SteepContradiction {
+    fn n(&self) -> usize {
+        1
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0]
+    }
+    fn is_equality(&self, _row: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        NlpEval {
+            f: 1e4 * x[0],
+            grad: vec![1e4],
+            g: vec![x[0] + 1.0, 1.0 - 2.0 * x[0]],
+            jac: vec![(0, 0, 1.0), (1, 0, -2.0)],
+            hess: Vec::new(),
+        }
+    }
+}
+
+#[test]
+fn the_infeasibility_certificate_ignores_the_cost() {
+    let nlp = SteepContradiction;
+    let x = vec![0.0];
+    let ev = nlp.eval(&x, true);
+    let cur = Point {
+        x,
+        gs: ev.g.clone(),
+        ev,
+    };
+    let (eq, scale) = (vec![false; 2], vec![1.0; 2]);
+    let (lo, hi) = (nlp.lower().to_vec(), nlp.upper().to_vec());
+    let theta = penalty_sum(&nlp, &cur.gs);
+    assert!((theta - 2.0).abs() < 1e-12);
+    let certificate = || certificate_qp(&nlp, &cur, &eq, &scale, (&lo, &hi), 0.5, 0.0);
+    assert!(!linearly_infeasible(theta, certificate));
+    // The step QP at a penalty below the cost's slope trades the rows for the cost: at
+    // x = −0.5 they are 2.5 off, more than at the point, which read as infeasible.
+    let penalised = || {
+        subproblem::build_qp(
+            &nlp,
+            &cur,
+            &[],
+            &eq,
+            &scale,
+            &lo,
+            &hi,
+            0.5,
+            1e3,
+            0.5,
+            &[false; 2],
+            None,
+            0.0,
+        )
+    };
+    assert!(linearly_infeasible(theta, penalised));
+}
