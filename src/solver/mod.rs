@@ -581,11 +581,12 @@ fn solve_once<N: Nlp>(
             // At the penalty's ceiling the failing QP is a feasibility problem that the
             // weight 1e9 has made ill-conditioned: whether the rows can be met at all is
             // asked of the certificate's own, cost-free problem, once per point.
-            if mu >= st.max_penalty && violation(nlp, &cur.gs) > st.feasibility_tol {
-                if certify(&cur, &mut certified) {
-                    status = Status::Infeasible;
-                    break;
-                }
+            if mu >= st.max_penalty
+                && violation(nlp, &cur.gs) > st.feasibility_tol
+                && certify(&cur, &mut certified)
+            {
+                status = Status::Infeasible;
+                break;
             }
             radius *= 0.25;
             qp_failures += 1;
