@@ -11,9 +11,30 @@
 use super::{Block, BlockKind, Context, Problem, D, DIRS};
 use crate::scalar::Scalar;
 
-/// The forward difference step, relative to `1 + |x|`: the gradients are exact to
-/// round-off, so the error is `h · |∇³g|` against `ε_mach · |∇g| / h`.
-const RELATIVE_STEP: f64 = 1e-7;
+/// How the blocks difference the exact gradients, with the step relative to `1 + |x|`.
+///
+/// Forward differences err by `h/2 · |∇³g|` plus round-off `~ε |∇g| / h`. At climb's
+/// committed plan (`examples/hessian_noise.rs`: rows weighted in their scaled units, the
+/// cost by the solver's weight, ‖H‖_F 3.7e4) the blocks moved by 2.5e-2 (Frobenius;
+/// 8.6e-3 in one entry) from a step of 1e-7 to 1e-8 and tenfold less per decade down to
+/// 1e-9, where round-off takes over (1.4e-2 from 1e-9 to 1e-10): the two balance near
+/// 2e-9, at an error of about 1.3e-3, twentyfold below the old step's (1e-7). Near a
+/// solution the solver lives on curvatures of that size: the active null space's lowest
+/// was −1.03e-4 in the region's metric, along a phase duration, whose entries the
+/// metric scales by 1e-2. Central differences err by `h²/6 · |∇⁴g|` (6.5e-5 at 1e-5,
+/// under 1e-6 at 1e-6) for twice the gradient passes; warm from that plan, 40
+/// iterations reached 3 344.3330 with them (central, 1e-6), 3 344.3322 with forward at
+/// 3e-9 and 3 344.3366 at 1e-7 (N² m² s; stationarity 3.4e-5, 3.4e-5, 9.5e-5), so the
+/// forward step at the balance is the planner's: the curvature is a third of a climb
+/// iteration's time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Difference {
+    Forward(f64),
+    Central(f64),
+}
+
+/// The planner's differences (see [`Difference`]).
+pub const DIFFERENCE: Difference = Difference::Forward(3e-9);
 
 impl Problem {
     /// For each block index in `which` (into `self.blocks`), the row-major symmetric
@@ -27,6 +48,18 @@ impl Problem {
         w: &[f64],
         which: &[usize],
         cost_weight: Option<f64>,
+    ) -> Vec<Vec<f64>> {
+        self.weighted_row_hessians_by(x, w, which, cost_weight, DIFFERENCE)
+    }
+
+    /// [`Problem::weighted_row_hessians`] by the differences `difference`.
+    pub fn weighted_row_hessians_by(
+        &self,
+        x: &[f64],
+        w: &[f64],
+        which: &[usize],
+        cost_weight: Option<f64>,
+        difference: Difference,
     ) -> Vec<Vec<f64>> {
         assert_eq!(x.len(), self.n_vars());
         assert_eq!(w.len(), self.rows.len());
@@ -47,7 +80,9 @@ impl Problem {
         let done: Vec<Vec<(usize, Vec<f64>)>> = std::thread::scope(|scope| {
             let handles: Vec<_> = parts
                 .iter()
-                .map(|part| scope.spawn(move || self.hessians_of(x, w, part, cost_weight)))
+                .map(|part| {
+                    scope.spawn(move || self.hessians_of(x, w, part, cost_weight, difference))
+                })
                 .collect();
             handles
                 .into_iter()
@@ -100,6 +135,7 @@ impl Problem {
         w: &[f64],
         part: &[(usize, usize)],
         cost_weight: Option<f64>,
+        difference: Difference,
     ) -> Vec<(usize, Vec<f64>)> {
         with_series_len!(self.sc.planner.taylor_order, NS, {
             let mut buf = Buffers::<NS> {
@@ -115,14 +151,28 @@ impl Problem {
                 let mut h = vec![0.0; n * n];
                 if block.rows.clone().any(|r| w[r] != 0.0) {
                     let first = block.rows.start;
-                    self.add_difference_hessian(block, x, &|r, _| w[first + r], &mut buf, &mut h);
+                    self.add_difference_hessian(
+                        block,
+                        x,
+                        &|r, _| w[first + r],
+                        difference,
+                        &mut buf,
+                        &mut h,
+                    );
                 }
                 if let (Some(cw), Some(c)) = (cost_weight, self.cost_block_of(b)) {
                     // The cost's whole curvature, 2 cw (JᵣᵀJᵣ + Σ r ∇²r): at an optimum
                     // the torques are not small, so Gauss-Newton alone is not it.
                     let cb = &self.cost_blocks[c];
                     debug_assert_eq!(cb.locals, block.locals);
-                    self.add_difference_hessian(cb, x, &|_, r| 2.0 * cw * r, &mut buf, &mut h);
+                    self.add_difference_hessian(
+                        cb,
+                        x,
+                        &|_, r| 2.0 * cw * r,
+                        difference,
+                        &mut buf,
+                        &mut h,
+                    );
                 }
                 // Within a chunk both triangles were differenced: their mean. Across
                 // chunks only the lower one (see `add_difference_hessian`).
@@ -143,32 +193,46 @@ impl Problem {
         })
     }
 
-    /// Adds to `h` (row-major over `block.locals`) the forward-difference Jacobian of
+    /// Adds to `h` (row-major over `block.locals`) the difference Jacobian of
     /// `Σ_r coef(r, g_r) ∇g_r` over the block's rows (`r` counted within the block),
     /// the gradient of `Σ w_r g_r` for `coef = w_r` and of `cw Σ g_r²` for `2 cw g_r`:
     /// its lower triangle by chunks of [`DIRS`] locals (rows from the column's own chunk
     /// on, the rest left as it was). A gradient is one dual pass per chunk, and the
     /// Hessian is symmetric, so column j needs only the chunks from j's: on walk's
-    /// blocks of 49 locals (chunks of 16, 16, 16 and 1) 149 passes instead of 200, the
-    /// 4 at `x` included.
+    /// blocks of 49 locals (chunks of 16, 16, 16 and 1) 145 passes per side instead of
+    /// 196.
     fn add_difference_hessian<const NS: usize>(
         &self,
         block: &Block,
         x: &[f64],
         coef: &dyn Fn(usize, f64) -> f64,
+        difference: Difference,
         buf: &mut Buffers<NS>,
         h: &mut [f64],
     ) {
         let n = block.locals.len();
-        let g0 = self.weighted_gradient(block, coef, buf, 0);
+        let g0 = match difference {
+            Difference::Forward(_) => self.weighted_gradient(block, coef, buf, 0),
+            Difference::Central(_) => Vec::new(),
+        };
         for (j, &v) in block.locals.iter().enumerate() {
             let first = j / DIRS * DIRS;
-            let step = RELATIVE_STEP * (1.0 + x[v].abs());
+            let (Difference::Forward(relative) | Difference::Central(relative)) = difference;
+            let step = relative * (1.0 + x[v].abs());
             buf.xp[v] = x[v] + step;
-            let gj = self.weighted_gradient(block, coef, buf, j / DIRS);
+            let ahead = self.weighted_gradient(block, coef, buf, j / DIRS);
+            let gm;
+            let (behind, span): (&[f64], f64) = match difference {
+                Difference::Forward(_) => (&g0, step),
+                Difference::Central(_) => {
+                    buf.xp[v] = x[v] - step;
+                    gm = self.weighted_gradient(block, coef, buf, j / DIRS);
+                    (&gm, 2.0 * step)
+                }
+            };
             buf.xp[v] = x[v];
             for i in first..n {
-                h[i * n + j] += (gj[i] - g0[i]) / step;
+                h[i * n + j] += (ahead[i] - behind[i]) / span;
             }
         }
     }

@@ -278,6 +278,7 @@ macro_rules! with_series_len {
 
 // After the macro, which it uses.
 mod hessian;
+pub use hessian::{Difference, DIFFERENCE};
 
 /// What one continuous family contributes on one phase.
 struct FamilyRows {

@@ -1,10 +1,10 @@
 //! Every kind of bad input: exit code 2 and a one-line error naming the file and field.
 
-use crate::util::{repo, run, temp_dir};
-use std::path::{Path, PathBuf};
+use crate::util::{repo, run, temp_dir, TempDir};
+use std::path::Path;
 
 /// A copy of the repository's scenarios with `edit` applied to one file's text.
-fn broken(test: &str, file: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+fn broken(test: &str, file: &str, edit: impl Fn(&str) -> String) -> TempDir {
     let dir = temp_dir(test);
     std::fs::create_dir_all(dir.join("robots")).unwrap();
     for f in [

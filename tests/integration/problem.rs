@@ -1017,7 +1017,10 @@ fn inequalities_hold_exactly_at_interval_ends() {
 /// The solver's model of the Lagrangian (`Problem::weighted_row_hessians`, one matrix
 /// per block, by forward differences of exact gradients) against central differences
 /// of the whole problem's `Σ w_r ∇g_r` along a random direction: the blocks must carry
-/// all of the rows' curvature and only theirs, and with the cost, the cost's.
+/// all of the rows' curvature and only theirs, and with the cost, the cost's. To 5e-7
+/// of the largest entry: the rows' blocks erred by 1.1e-7 here at the planner's step
+/// (3e-9), by 2.8e-6 at the old one (1e-7), and by 4.8e-10 by central differences at
+/// 1e-6.
 #[test]
 fn block_hessians_carry_the_whole_curvature() {
     let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
@@ -1063,7 +1066,7 @@ fn block_hessians_carry_the_whole_curvature() {
         .fold(0.0f64, f64::max);
     assert!(size > 1.0, "a curvature to check: {size:e}");
     assert!(
-        worst <= 1e-5 * size,
+        worst <= 5e-7 * size,
         "block curvature off by {worst:e} of {size:e}"
     );
     // The cost's share: the Hessian of cw Σ r², against central differences of its
@@ -1095,7 +1098,7 @@ fn block_hessians_carry_the_whole_curvature() {
         .fold(0.0f64, f64::max);
     assert!(cost_size > 0.0);
     assert!(
-        worst <= 1e-5 * cost_size,
+        worst <= 5e-7 * cost_size,
         "cost share off by {worst:e} of {cost_size:e}"
     );
     // And the second-order term is there: Gauss-Newton alone is measurably off.

@@ -44,12 +44,36 @@ pub fn fit_coeffs(f: impl Fn(f64) -> f64, t0: f64, n: usize) -> Vec<f64> {
     (0..n).map(|k| sol[k] / r.powi(k as i32)).collect()
 }
 
-/// A fresh directory under the system temp dir for one test.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// A fresh directory under the system temp dir for one test, removed when dropped
+/// (kept when the test fails, so that what it wrote can be looked at).
+pub fn temp_dir(name: &str) -> TempDir {
     let d = std::env::temp_dir().join(format!("multicontact-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    TempDir(d)
+}
+
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Runs the binary; returns (exit code, stdout, stderr).
