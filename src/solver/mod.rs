@@ -731,15 +731,23 @@ fn solve_once<N: Nlp>(
             // what its model predicted: a violation of 1e-14 falling to 0 let a step raise
             // the cost by 9e-9 (predicted 6e-12), and a warm start from a converged
             // plan wandered off it.
+            // And one that leaves the violation where it was may not raise it at all:
+            // at θ = 0 the filter's `th ≤ (1 − γ)·0` holds for any step that stays at 0,
+            // and from a refined balance plan a step whose model predicted a rise of
+            // 2.3e-9 raised the cost 1.3e-8 with the violation at 0 before and after
+            // (two iterations to come back).
             let feasible = theta <= st.feasibility_tol;
             let rise = t.ev.f - cur.ev.f;
+            let allowance = if th < theta {
+                10.0 * (-dq).max(0.0)
+            } else {
+                0.0
+            };
             let ok = th <= theta_max
                 && acceptable(&filter, (th, t.ev.f))
                 && acceptable(&[(theta, cur.ev.f)], (th, t.ev.f))
                 && (!f_type || cur.ev.f - t.ev.f >= SIGMA * dq)
-                && (f_type
-                    || !feasible
-                    || rise <= 10.0 * (-dq).max(0.0) + 1e-12 * (1.0 + cur.ev.f.abs()));
+                && (f_type || !feasible || rise <= allowance + 1e-12 * (1.0 + cur.ev.f.abs()));
             ok.then_some((th, cur.ev.f - t.ev.f))
         };
         let f_type = dq > 0.0 && dq >= SWITCH_KAPPA * theta * theta;

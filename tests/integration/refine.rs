@@ -78,13 +78,9 @@ fn a_refined_plan_holds_its_new_rows_and_keeps_them_through_a_plan_file() {
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["status"], "converged");
     assert_eq!(v["problem"]["constraints"], pbr.rows.len());
-    // Not solved afresh: fewer iterations than the cold solve's first part. (It was
-    // `<= 3` until session 38; after the curvature's difference step moved, the warm
-    // start's fresh BFGS model took one step that raised the cost by 1.3e-8, within its
-    // model's allowance at a feasible point, and two back: 4, against the cold 8.)
     assert!(
-        v["iterations"].as_u64().unwrap() < first as u64,
-        "{} warm against {first} cold",
+        v["iterations"].as_u64().unwrap() <= 3,
+        "{}",
         v["iterations"]
     );
     // The real trigger (1e-6) finds nothing to refine on this clean plan.
