@@ -731,7 +731,7 @@ fn solve_once<N: Nlp>(
             // what its model predicted: a violation of 1e-14 falling to 0 let a step raise
             // the cost by 9e-9 (predicted 6e-12), and a warm start from a converged
             // plan wandered off it.
-            // And one that leaves the violation where it was may not raise it at all:
+            // And one that leaves the violation where it was may not raise the cost at all:
             // at θ = 0 the filter's `th ≤ (1 − γ)·0` holds for any step that stays at 0,
             // and from a refined balance plan a step whose model predicted a rise of
             // 2.3e-9 raised the cost 1.3e-8 with the violation at 0 before and after
