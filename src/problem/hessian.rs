@@ -215,9 +215,9 @@ impl Problem {
             Difference::Forward(_) => self.weighted_gradient(block, coef, buf, 0),
             Difference::Central(_) => Vec::new(),
         };
+        let (Difference::Forward(relative) | Difference::Central(relative)) = difference;
         for (j, &v) in block.locals.iter().enumerate() {
             let first = j / DIRS * DIRS;
-            let (Difference::Forward(relative) | Difference::Central(relative)) = difference;
             let step = relative * (1.0 + x[v].abs());
             buf.xp[v] = x[v] + step;
             let ahead = self.weighted_gradient(block, coef, buf, j / DIRS);
