@@ -59,11 +59,12 @@ pub struct WarmStart {
 }
 
 impl WarmStart {
-    /// The parameters of the log or plan file at `path`, which must fit `problem`
-    /// (the same phases, degree and continuity).
+    /// The parameters of the log or plan file at `path`, carried to `problem`
+    /// (`ParamMap::carry`): the same phases, stances, degree and continuity, any
+    /// force-weight case.
     pub fn load(problem: &Problem, path: &std::path::Path) -> crate::error::Result<WarmStart> {
-        let (pf, _) = crate::log::read::load_plan(path)?;
-        Self::of(problem, path, pf)
+        let (pf, planned) = crate::log::read::load_plan(path)?;
+        Self::of(problem, path, pf, &planned)
     }
 
     /// `problem` with the plan's exact instants, if it was refined and the scenario
@@ -83,29 +84,35 @@ impl WarmStart {
         Problem::new(sc)
     }
 
-    /// As [`WarmStart::load`], from a plan already read from `path`.
+    /// As [`WarmStart::load`], from a plan already read from `path` (its scenario
+    /// `planned` as rebuilt from the file).
     pub fn of(
         problem: &Problem,
         path: &std::path::Path,
         pf: PlanFile,
+        planned: &Scenario,
     ) -> crate::error::Result<WarmStart> {
         let file = path.display().to_string();
-        let n = problem.n_params();
-        if pf.parameters.len() != n {
+        let source = crate::trajectory::params::ParamMap::new(planned);
+        if pf.parameters.len() != source.len() {
             return Err(crate::error::Error::input(
                 &file,
                 "parameters",
                 format!(
-                    "has {} values, but this scenario with these planner settings has {n} \
-                     parameters (same phases, degree and continuity needed)",
-                    pf.parameters.len()
+                    "has {} values, but its own scenario and settings have {} parameters",
+                    pf.parameters.len(),
+                    source.len()
                 ),
             ));
         }
+        let parameters = problem
+            .map
+            .carry(&source, &pf.parameters)
+            .map_err(|why| crate::error::Error::input(&file, "parameters", why))?;
         Ok(WarmStart {
             file,
             instants: pf.planner.exact_instants.unwrap_or_default(),
-            parameters: pf.parameters,
+            parameters,
         })
     }
 }

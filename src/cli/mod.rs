@@ -437,7 +437,9 @@ pub struct PlanArgs {
     pub init: crate::problem::init::Init,
     /// Start from a saved plan's parameters instead of --init: a log written by `plan` or
     /// `validate`, or a plan file written with `-o NAME.json`, of the same scenario with
-    /// the same degree and continuity
+    /// the same degree and continuity. The plan may be of another --case: its force
+    /// weights are carried over (exactly from a coarser case, averaged from a finer
+    /// one), so a case-3 plan starts case 2 of the same motion
     #[arg(long, value_name = "LOG|PLAN.json", conflicts_with = "init")]
     pub warm_start: Option<PathBuf>,
     /// Force weights: 1 uniform, 2 per body, 3 per point

@@ -228,7 +228,7 @@ fn warm_starts(
             ));
         }
         let problem = Problem::new(scenarios[k].clone())?;
-        let warm = WarmStart::of(&problem, path, pf)?;
+        let warm = WarmStart::of(&problem, path, pf, &planned)?;
         starts[k] = Some((warm.problem_for(problem)?, warm));
     }
     Ok(starts)

@@ -56,10 +56,21 @@ pub struct ParamMap {
     pub upper: Vec<f64>,
     pub phases: Vec<PhaseLayout>,
     n_joints: usize,
+    /// The force-weight case the log weights belong to (1, 2 or 3).
+    case: u8,
 }
 
 /// Bound on `ln β`: weights within a factor e^6 ≈ 400 of each other.
 pub const LOG_WEIGHT_BOUND: f64 = 6.0;
+
+/// The one `ln β` that stands for the points' `ln β`s `w` in a coarser case: a point's
+/// force scales with `1/β`, so for points close together (a foot's heel and toe) the
+/// slot's force is the points' when `1/β` is their mean; a plain mean of `ln β` would
+/// give the lightly weighted point, which carries the force, too little say.
+fn slot_log_weight(w: &[f64]) -> f64 {
+    let mean_inverse = w.iter().map(|l| (-l).exp()).sum::<f64>() / w.len() as f64;
+    -mean_inverse.ln()
+}
 
 impl ParamMap {
     pub fn new(sc: &Scenario) -> ParamMap {
@@ -185,6 +196,7 @@ impl ParamMap {
             upper,
             phases,
             n_joints: n,
+            case: st.case,
         }
     }
 
@@ -228,6 +240,112 @@ impl ParamMap {
                 _ => 0.0f64.clamp(self.lower[i], self.upper[i]),
             })
             .collect()
+    }
+
+    /// The parameters `x` of `source` (a plan's map) carried to this map: joints,
+    /// durations, base and force control points entry for entry, and the force weights
+    /// across weight cases. Case 1 → 2 → 3 is exact (equal weights are a body's weights,
+    /// a body's weight is each of its points'); the other way the finer weights are
+    /// averaged over each coarser slot (`slot_log_weight`; dropped for case 1), a start near
+    /// the plan rather than the plan. This is what lets a converged case-3 plan start
+    /// case 2 on the same motion. `Err` names the first entry that has no counterpart
+    /// (a phase's stances, spline or variables differ).
+    pub fn carry(&self, source: &ParamMap, x: &[f64]) -> Result<Vec<f64>, String> {
+        if source.phases.len() != self.phases.len() {
+            return Err(format!(
+                "has {} phases, this scenario {}",
+                source.phases.len(),
+                self.phases.len()
+            ));
+        }
+        for (p, (a, b)) in self.phases.iter().zip(&source.phases).enumerate() {
+            if a.points != b.points {
+                return Err(format!("phase {p}'s stances differ from this scenario's"));
+            }
+            if a.spline.n_control() != b.spline.n_control() {
+                return Err(format!(
+                    "phase {p} has {} control points per joint, this scenario {} \
+                     (same intervals, degree and continuity needed)",
+                    b.spline.n_control(),
+                    a.spline.n_control()
+                ));
+            }
+        }
+        let mut out = Vec::with_capacity(self.len());
+        for (i, k) in self.kinds.iter().enumerate() {
+            let v = match *k {
+                ParamKind::Joint {
+                    phase,
+                    joint,
+                    control,
+                } => x[source.joint(phase, joint, control)],
+                ParamKind::Duration { phase } => x[source.phases[phase].duration],
+                ParamKind::LogWeight { phase, slot } => {
+                    let w = source.point_log_weights(phase, x);
+                    let of = |s: usize| -> Vec<f64> {
+                        self.slot_points(phase, s).map(|q| w[q]).collect()
+                    };
+                    slot_log_weight(&of(slot)) - slot_log_weight(&of(0))
+                }
+                ParamKind::Base {
+                    phase,
+                    coord,
+                    control,
+                } => match source.phases[phase].base {
+                    Some(_) => x[source.base(phase, coord, control)],
+                    None => return Err(format!("has no base variables, this scenario {k:?}")),
+                },
+                ParamKind::Force {
+                    phase,
+                    point,
+                    comp,
+                    control,
+                } => {
+                    let n = |l: &PhaseLayout| l.force_spline.as_ref().map(BSpline::n_control);
+                    if n(&source.phases[phase]) != n(&self.phases[phase]) {
+                        return Err(format!("has no matching force variables for {k:?}"));
+                    }
+                    x[source.force(phase, point, comp, control)]
+                }
+            };
+            out.push(v.clamp(self.lower[i], self.upper[i]));
+        }
+        Ok(out)
+    }
+
+    /// `ln β` of each stance point of `phase` under `x` (0 where the case has no weight).
+    fn point_log_weights(&self, phase: usize, x: &[f64]) -> Vec<f64> {
+        let l = &self.phases[phase];
+        let mut w = vec![0.0; l.points.len()];
+        if l.n_log_weights == 0 {
+            return w;
+        }
+        for slot in 1..=l.n_log_weights {
+            for q in self.slot_points(phase, slot) {
+                w[q] = x[l.log_weights + slot - 1];
+            }
+        }
+        w
+    }
+
+    /// The stance points (indices into the phase's `points`) that weight slot `slot`
+    /// of `phase` covers: one point in case 3, a body's points in case 2, all in case 1.
+    fn slot_points(&self, phase: usize, slot: usize) -> impl Iterator<Item = usize> + '_ {
+        let points = &self.phases[phase].points;
+        let bodies: Vec<usize> = {
+            let mut b: Vec<usize> = points.iter().map(|&(body, _)| body).collect();
+            b.dedup();
+            b
+        };
+        let case = self.case;
+        points.iter().enumerate().filter_map(move |(q, &(body, _))| {
+            let covered = match case {
+                1 => true,
+                2 => bodies.get(slot) == Some(&body),
+                _ => q == slot,
+            };
+            covered.then_some(q)
+        })
     }
 
     /// What entry `i` means, for messages and logs.

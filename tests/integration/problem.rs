@@ -363,9 +363,97 @@ fn case_one_is_the_weighted_minimum_norm_and_equal_weights_reduce_to_it() {
     }
 }
 
-/// On smooth random P, every inequality's Bernstein rows (polynomial + remainder
-/// estimate) lie above its dense samples on the interval: torques, friction cones and
-/// clearances, on both robots.
+/// The contact forces (world axes) of `p` at instant `s` of an interval.
+fn forces_at(pb: &Problem, p: &[f64], phase: usize, interval: usize, s: f64) -> Vec<[f64; 2]> {
+    let mut mo = Motion::<f64, 3>::new(&pb.sc);
+    let at = At {
+        phase,
+        interval,
+        s0: s,
+        half: 0.0,
+    };
+    mo.eval(&pb.sc, &pb.map, at, &|i| p[i]);
+    mo.points
+        .iter()
+        .map(|f| [f.force[0].c[0], f.force[1].c[0]])
+        .collect()
+}
+
+/// A plan carried to another force-weight case (`ParamMap::carry`, what `--warm-start`
+/// does): to a finer case its forces are the plan's exactly; to a coarser one each
+/// body's `1/β` is the mean of its points', relative to the first body's; a plan of
+/// another motion is refused.
+#[test]
+fn warm_starts_carry_force_weights_across_cases() {
+    let pbs: Vec<Problem> = (1..=3)
+        .map(|c| {
+            let planner = PlannerFile {
+                case: Some(c),
+                ..Default::default()
+            };
+            Problem::new(scenario("climb", planner)).unwrap()
+        })
+        .collect();
+    let (n1, n2, n3) = (pbs[0].n_params(), pbs[1].n_params(), pbs[2].n_params());
+    assert!(n1 < n2 && n2 < n3, "{n1} {n2} {n3}");
+    for (from, to) in [(0, 1), (0, 2), (1, 2)] {
+        let p = random_p(&pbs[from], 7 + from as u64);
+        let carried = pbs[to].map.carry(&pbs[from].map, &p).unwrap();
+        for (phase, interval, s) in [(0, 1, 0.3), (4, 2, 0.6), (8, 0, -0.9)] {
+            let (a, b) = (
+                forces_at(&pbs[from], &p, phase, interval, s),
+                forces_at(&pbs[to], &carried, phase, interval, s),
+            );
+            assert_eq!(a.len(), b.len());
+            for (fa, fb) in a.iter().zip(&b) {
+                for k in 0..2 {
+                    assert!(
+                        (fa[k] - fb[k]).abs() <= 1e-9 * (1.0 + fa[k].abs()),
+                        "case {} to {}, phase {phase}: {fa:?} vs {fb:?}",
+                        from + 1,
+                        to + 1
+                    );
+                }
+            }
+        }
+    }
+    // Finer to coarser: the joints and durations as they were, the weights averaged.
+    let p3 = random_p(&pbs[2], 11);
+    let p2 = pbs[1].map.carry(&pbs[2].map, &p3).unwrap();
+    let mut checked = 0;
+    for (phase, l3) in pbs[2].map.phases.iter().enumerate() {
+        let l2 = &pbs[1].map.phases[phase];
+        let ln_beta = |q: usize| if q == 0 { 0.0 } else { p3[l3.log_weights + q - 1] };
+        let mut bodies: Vec<usize> = l3.points.iter().map(|&(b, _)| b).collect();
+        bodies.dedup();
+        // 1/β averaged over the body's points: what keeps a foot's force.
+        let mean = |body: usize| {
+            let of: Vec<f64> = (0..l3.points.len())
+                .filter(|&q| l3.points[q].0 == body)
+                .map(|q| (-ln_beta(q)).exp())
+                .collect();
+            -(of.iter().sum::<f64>() / of.len() as f64).ln()
+        };
+        assert_eq!(l2.n_log_weights, bodies.len() - 1);
+        for slot in 1..bodies.len() {
+            let want = mean(bodies[slot]) - mean(bodies[0]);
+            let got = p2[l2.log_weights + slot - 1];
+            assert!((got - want).abs() < 1e-12, "phase {phase} slot {slot}: {got} vs {want}");
+            checked += 1;
+        }
+        for j in 0..pbs[1].map.n_joints() {
+            for c in 0..l2.spline.n_control() {
+                assert_eq!(p2[pbs[1].map.joint(phase, j, c)], p3[pbs[2].map.joint(phase, j, c)]);
+            }
+        }
+        assert_eq!(p2[l2.duration], p3[l3.duration]);
+    }
+    assert!(checked > 0);
+    let walk = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let refused = walk.map.carry(&pbs[2].map, &p3).unwrap_err();
+    assert!(refused.contains("phase"), "{refused}");
+}
+
 /// The continuous functions (inequalities, equalities) at one instant `s` of an interval.
 fn at_instant(
     pb: &Problem,
@@ -541,6 +629,9 @@ fn exceedances_are_local_maxima_above_the_tolerance() {
     assert!(again.is_empty(), "{again:?}");
 }
 
+/// On smooth random P, every inequality's Bernstein rows (polynomial + remainder
+/// estimate) lie above its dense samples on the interval: torques, friction cones and
+/// clearances, on both robots.
 #[test]
 fn taylor_models_bound_the_dense_samples() {
     for name in ["walk", "climb"] {
