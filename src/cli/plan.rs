@@ -209,11 +209,14 @@ fn print_summary(r: &PlanResult, out: &Path) {
             f.instants.len()
         );
     }
+    let start = match &r.warm_start {
+        Some(w) => format!("warm start from {w}"),
+        None => format!("init {:?}", r.init),
+    };
     println!(
-        "  problem: {} parameters, {} constraints; init {:?}",
+        "  problem: {} parameters, {} constraints; {start}",
         r.problem.n_params(),
         r.problem.rows.len(),
-        r.init
     );
     println!(
         "  dense verification ({} samples per interval), largest violation:",

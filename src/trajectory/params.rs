@@ -338,14 +338,17 @@ impl ParamMap {
             b
         };
         let case = self.case;
-        points.iter().enumerate().filter_map(move |(q, &(body, _))| {
-            let covered = match case {
-                1 => true,
-                2 => bodies.get(slot) == Some(&body),
-                _ => q == slot,
-            };
-            covered.then_some(q)
-        })
+        points
+            .iter()
+            .enumerate()
+            .filter_map(move |(q, &(body, _))| {
+                let covered = match case {
+                    1 => true,
+                    2 => bodies.get(slot) == Some(&body),
+                    _ => q == slot,
+                };
+                covered.then_some(q)
+            })
     }
 
     /// What entry `i` means, for messages and logs.

@@ -117,6 +117,31 @@ fn plans_a_short_motion_and_saves_a_plan_that_rebuilds_exactly() {
     assert_eq!(l["status"], "converged");
     assert!(l["iterations"].as_u64().unwrap() * 2 <= cold);
     assert!((l["cost"].as_f64().unwrap() - cost).abs() <= 1e-6 * cost);
+    // A plan of another force-weight case starts this one, its weights carried over
+    // (one fewer parameter per phase here: one foot, one body weight, fixed).
+    let case2 = dir.join("case2.plan.json");
+    let (code, stdout, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--case",
+            "2",
+            "--warm-start",
+            out.to_str().unwrap(),
+            "-o",
+            case2.to_str().unwrap(),
+            "--json",
+            "-",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "stderr: {err}");
+    let c: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(c["status"], "converged");
+    assert_eq!(c["warm_start"], out.to_str().unwrap());
+    let params = |j: &serde_json::Value| j["problem"]["parameters"].as_u64().unwrap();
+    assert!(params(&c) < params(&v), "{} vs {}", params(&c), params(&v));
     // A plan of other spline settings has another parameter count: bad input.
     let (code, _, err) = run(
         &[

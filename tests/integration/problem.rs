@@ -423,7 +423,13 @@ fn warm_starts_carry_force_weights_across_cases() {
     let mut checked = 0;
     for (phase, l3) in pbs[2].map.phases.iter().enumerate() {
         let l2 = &pbs[1].map.phases[phase];
-        let ln_beta = |q: usize| if q == 0 { 0.0 } else { p3[l3.log_weights + q - 1] };
+        let ln_beta = |q: usize| {
+            if q == 0 {
+                0.0
+            } else {
+                p3[l3.log_weights + q - 1]
+            }
+        };
         let mut bodies: Vec<usize> = l3.points.iter().map(|&(b, _)| b).collect();
         bodies.dedup();
         // 1/β averaged over the body's points: what keeps a foot's force.
@@ -438,12 +444,18 @@ fn warm_starts_carry_force_weights_across_cases() {
         for slot in 1..bodies.len() {
             let want = mean(bodies[slot]) - mean(bodies[0]);
             let got = p2[l2.log_weights + slot - 1];
-            assert!((got - want).abs() < 1e-12, "phase {phase} slot {slot}: {got} vs {want}");
+            assert!(
+                (got - want).abs() < 1e-12,
+                "phase {phase} slot {slot}: {got} vs {want}"
+            );
             checked += 1;
         }
         for j in 0..pbs[1].map.n_joints() {
             for c in 0..l2.spline.n_control() {
-                assert_eq!(p2[pbs[1].map.joint(phase, j, c)], p3[pbs[2].map.joint(phase, j, c)]);
+                assert_eq!(
+                    p2[pbs[1].map.joint(phase, j, c)],
+                    p3[pbs[2].map.joint(phase, j, c)]
+                );
             }
         }
         assert_eq!(p2[l2.duration], p3[l3.duration]);
