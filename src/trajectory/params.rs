@@ -293,7 +293,7 @@ impl ParamMap {
                     control,
                 } => match source.phases[phase].base {
                     Some(_) => x[source.base(phase, coord, control)],
-                    None => return Err(format!("has no base variables, this scenario {k:?}")),
+                    None => return Err("has no base variables (its `base` setting differs)".into()),
                 },
                 ParamKind::Force {
                     phase,
@@ -303,7 +303,10 @@ impl ParamMap {
                 } => {
                     let n = |l: &PhaseLayout| l.force_spline.as_ref().map(BSpline::n_control);
                     if n(&source.phases[phase]) != n(&self.phases[phase]) {
-                        return Err(format!("has no matching force variables for {k:?}"));
+                        return Err(
+                            "has no matching force variables (its `forces` or `force_degree` differ)"
+                                .into(),
+                        );
                     }
                     x[source.force(phase, point, comp, control)]
                 }
