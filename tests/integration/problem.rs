@@ -1675,3 +1675,41 @@ fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
     // 256.6 N at the right hand in phase 7.
     assert!(v1.friction.violation > 10.0, "{:?}", v1.friction);
 }
+
+/// Climb in case 2, session 39's plan (warm-started from the case-3 plan across cases,
+/// `ParamMap::carry`, and converged after 304 iterations over three runs): every
+/// inequality holds densely, the closure is within 1e-4, and its cost lies between the
+/// committed case-3 and case-1 plans', the paper's order (Table IV).
+#[test]
+fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
+    let load = |name: &str| {
+        let path = repo().join("validation/plans").join(name);
+        let (pf, sc) = multicontact::log::read::load_plan(&path).expect("a committed plan");
+        let pb = Problem::new(sc).unwrap();
+        let cost = pb.evaluate(&pb.variables(&pf.parameters), false).cost;
+        (pf, pb, cost)
+    };
+    let (pf, pb, cost2) = load("climb_case2.plan.json");
+    assert_eq!((pb.sc.name.as_str(), pb.sc.planner.case), ("climb", 2));
+    assert_eq!(pf.status, "converged");
+    let v = pb.verify(&pf.parameters, 201);
+    for (name, w) in [
+        ("joint position", &v.joint_position),
+        ("joint velocity", &v.joint_velocity),
+        ("torque", &v.torque),
+        ("friction", &v.friction),
+        ("clearance", &v.clearance),
+    ] {
+        assert!(w.violation <= 1e-6, "{name}: {w:?}");
+    }
+    assert!(
+        v.closure_position.violation <= 1e-4,
+        "{:?}",
+        v.closure_position
+    );
+    assert!(v.closure_angle.violation <= 1e-4, "{:?}", v.closure_angle);
+    let (_, pb3, cost3) = load("climb.plan.json");
+    let (_, pb1, cost1) = load("climb_case1.plan.json");
+    assert_eq!((pb3.sc.planner.case, pb1.sc.planner.case), (3, 1));
+    assert!(cost3 < cost2 && cost2 < cost1, "{cost3} {cost2} {cost1}");
+}
