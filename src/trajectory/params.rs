@@ -249,13 +249,19 @@ impl ParamMap {
     /// averaged over each coarser slot (`slot_log_weight`; dropped for case 1), a start near
     /// the plan rather than the plan. This is what lets a converged case-3 plan start
     /// case 2 on the same motion. `Err` names the first entry that has no counterpart
-    /// (a phase's stances, spline or variables differ).
+    /// (the robot's joints, a phase's stances, spline or variables differ).
     pub fn carry(&self, source: &ParamMap, x: &[f64]) -> Result<Vec<f64>, String> {
         if source.phases.len() != self.phases.len() {
             return Err(format!(
                 "has {} phases, this scenario {}",
                 source.phases.len(),
                 self.phases.len()
+            ));
+        }
+        if source.n_joints != self.n_joints {
+            return Err(format!(
+                "is of a robot with {} joints, this scenario's has {}",
+                source.n_joints, self.n_joints
             ));
         }
         for (p, (a, b)) in self.phases.iter().zip(&source.phases).enumerate() {

@@ -463,7 +463,15 @@ fn warm_starts_carry_force_weights_across_cases() {
     assert!(checked > 0);
     let walk = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
     let refused = walk.map.carry(&pbs[2].map, &p3).unwrap_err();
-    assert!(refused.contains("phase"), "{refused}");
+    assert!(refused.contains("joints"), "{refused}");
+    let p_walk = random_p(&walk, 3);
+    let degree5 = PlannerFile {
+        degree: Some(5),
+        ..Default::default()
+    };
+    let walk5 = Problem::new(scenario("walk", degree5)).unwrap();
+    let refused = walk5.map.carry(&walk.map, &p_walk).unwrap_err();
+    assert!(refused.contains("control points"), "{refused}");
 }
 
 /// The continuous functions (inequalities, equalities) at one instant `s` of an interval.
