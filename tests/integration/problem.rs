@@ -1627,8 +1627,10 @@ fn spline_boundary_units_scale_the_derivative_rows() {
 }
 
 /// Climb in case 1 (β = 1), which the paper reports infeasible without internal forces
-/// (Sec. IV-D), holds every friction cone in ours: the committed plan of session 37's
-/// 149 cold iterations, verified densely. F1 with α = 10 weighs a tangential force's
+/// (Sec. IV-D), holds every friction cone in ours: the committed plan (session 37's 149
+/// cold iterations, then session 39's 98 warm ones to convergence), verified densely.
+/// At the optimum some cones are active, so their rows sit at the solver's tolerance,
+/// not at 0. F1 with α = 10 weighs a tangential force's
 /// square ten times a normal one's, so the uniform weights already press the hand into
 /// the wall against the feet; with the same joints and α = 1 that squeeze shrinks and
 /// the cones break.
@@ -1639,13 +1641,19 @@ fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
     assert_eq!(sc.name, "climb");
     assert_eq!(sc.planner.case, 1);
     assert_eq!(sc.planner.tangential_weight, 10.0);
+    assert_eq!(pf.status, "converged");
     let mut unit = sc.clone();
     let pb = Problem::new(sc).unwrap();
     let v = pb.verify(&pf.parameters, 201);
-    assert_eq!(v.friction.violation, 0.0, "{:?}", v.friction);
-    assert_eq!(v.torque.violation, 0.0, "{:?}", v.torque);
-    assert_eq!(v.joint_position.violation, 0.0);
-    assert_eq!(v.joint_velocity.violation, 0.0);
+    for (name, w) in [
+        ("joint position", &v.joint_position),
+        ("joint velocity", &v.joint_velocity),
+        ("torque", &v.torque),
+        ("friction", &v.friction),
+        ("clearance", &v.clearance),
+    ] {
+        assert!(w.violation <= 1e-6, "{name}: {w:?}");
+    }
     assert!(
         v.closure_position.violation <= 1e-4,
         "{:?}",
@@ -1680,7 +1688,7 @@ fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
     unit.planner.tangential_weight = 1.0;
     let pb1 = Problem::new(unit).unwrap();
     let v1 = pb1.verify(&pf.parameters, 201);
-    // 256.6 N at the right hand in phase 7.
+    // 255.6 N at the right hand in phase 7.
     assert!(v1.friction.violation > 10.0, "{:?}", v1.friction);
 }
 
