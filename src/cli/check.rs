@@ -6,6 +6,7 @@ use crate::error::Error;
 use crate::model::posture::{solve_posture, Posture};
 use crate::model::reach::{barred_message, barred_swings, BarredWay};
 use crate::model::Scenario;
+use crate::problem::handover::{handovers, warn_of_free_falls};
 use serde_json::json;
 
 /// Largest posture residual (m, rad) and clearance violation (m) that `check` accepts.
@@ -48,6 +49,7 @@ pub fn run(args: &CheckArgs) -> Result<i32, Error> {
             }
             postures.push(p);
         }
+        warn_of_free_falls(&scenario);
         let barred = barred_swings(&scenario, &postures);
         for (k, b) in barred.iter().enumerate() {
             if let Some(ways) = b {
@@ -117,11 +119,27 @@ fn summary(reports: &[Report]) -> serde_json::Value {
                 "phases": s.phases.len(),
                 "intervals": s.total_intervals(),
                 "posture_residual": max_residual(&r.postures),
+                "case_one_handovers": case_one_handovers(s),
                 "phase_details": phases,
             })
         })
         .collect();
     json!({ "scenarios": scenarios })
+}
+
+/// Per boundary, the best least cone margin a case-1 plan can have there (negative:
+/// only in free fall) and the point that binds.
+fn case_one_handovers(s: &Scenario) -> Vec<serde_json::Value> {
+    handovers(s)
+        .into_iter()
+        .flatten()
+        .map(|h| {
+            let (phase, body, point) = h.worst;
+            json!({"phase": h.phase, "margin": h.margin,
+                   "binding": format!("{}[{point}]", s.model.contacts[body].name),
+                   "binding_phase": phase})
+        })
+        .collect()
 }
 
 fn print_report(s: &Scenario, postures: &[Posture]) {

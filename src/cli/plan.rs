@@ -8,6 +8,7 @@ use crate::log::writer::Log;
 use crate::model::reach::warn_of_barred_swings;
 use crate::model::Scenario;
 use crate::planner::{plan, PlanFile, PlanResult, PLAN_FORMAT};
+use crate::problem::handover::warn_of_free_falls;
 use crate::sim::reference::Reference;
 use crate::solver::{Iteration, Status};
 use serde_json::json;
@@ -52,6 +53,7 @@ pub fn run(args: &PlanArgs) -> Result<i32, Error> {
     if args.warm_start.is_none() {
         warn_of_barred_swings(&sc);
     }
+    warn_of_free_falls(&sc);
     let result = plan(sc, args.init, args.warm_start.as_deref(), None, show)?;
     let out = args
         .output

@@ -44,6 +44,10 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
     for m in &motions {
         if let Ok(sc) = crate::model::Scenario::load(&root.join(format!("{m}.toml"))) {
             crate::model::reach::warn_of_barred_swings(&sc);
+            // Every table has case-1 runs.
+            let mut one = sc.clone();
+            one.planner.case = 1;
+            crate::problem::handover::warn_of_free_falls(&one);
         }
     }
     let list = runs(args.table, &motions);

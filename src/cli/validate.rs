@@ -87,6 +87,7 @@ pub fn run(args: &ValidateArgs) -> Result<i32, Error> {
             !super::interrupted()
         };
         crate::model::reach::warn_of_barred_swings(&sc);
+        crate::problem::handover::warn_of_free_falls(&sc);
         let result = match starts[k].take() {
             Some((problem, warm)) => plan_problem(problem, args.init, Some(warm), None, show)?,
             None => plan(sc, args.init, None, None, show)?,

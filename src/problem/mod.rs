@@ -9,6 +9,7 @@
 //! quasi-Newton update of the Lagrangian needs.
 
 pub mod families;
+pub mod handover;
 pub mod init;
 pub mod motion;
 pub mod nlp;

@@ -231,18 +231,7 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
                 _ => Some(k),
             };
             let inv_beta = slot.map_or(S::one(), |s| self.weights[s].recip());
-            let (sn, cs) = stance.target[2].sin_cos();
-            let (t, n) = ([cs, sn], [-sn, cs]);
-            let a = [
-                [
-                    t[0] * t[0] / alpha + n[0] * n[0],
-                    t[0] * t[1] / alpha + n[0] * n[1],
-                ],
-                [
-                    t[1] * t[0] / alpha + n[1] * n[0],
-                    t[1] * t[1] / alpha + n[1] * n[1],
-                ],
-            ];
+            let a = compliance(stance.target[2], alpha);
             let r = sub(pf.pos, pb);
             let mut mc = [[z; 3]; 2];
             for row in 0..2 {
@@ -309,6 +298,14 @@ impl<S: Scalar, const N: usize> Motion<S, N> {
         self.balance.clear();
         self.balance.extend_from_slice(&bal);
     }
+}
+
+/// `R_c W_c⁻¹ R_cᵀ` for `β = 1`: a contact frame at `angle` (tangent `t`, normal `n`)
+/// whose tangential force weighs `alpha` times a normal one, `t tᵀ / α + n nᵀ`.
+pub fn compliance(angle: f64, alpha: f64) -> [[f64; 2]; 2] {
+    let (sn, cs) = angle.sin_cos();
+    let (t, n) = ([cs, sn], [-sn, cs]);
+    [0, 1].map(|r| [0, 1].map(|c| t[r] * t[c] / alpha + n[r] * n[c]))
 }
 
 /// `Q x = b` for a symmetric positive definite 3 × 3 `Q`, by elimination without

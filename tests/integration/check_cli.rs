@@ -103,6 +103,37 @@ fn a_swing_that_cannot_join_its_neighbours_postures_is_warned_of() {
     );
 }
 
+/// In case 1 the cartwheel's foot lands where the palm alone still carries the load, and
+/// no wrench but zero holds both sides' cones there (`problem::handover`): `check` says so
+/// once, naming the boundary and the binding point, and its JSON has every boundary's
+/// margin.
+#[test]
+fn a_case_one_landing_that_needs_free_fall_is_warned_of() {
+    let (code, out, err) = run(
+        &[
+            "check",
+            "tests/fixtures/cartwheel_case1.toml",
+            "--json",
+            "-",
+            "--quiet",
+        ],
+        &repo(),
+    );
+    assert_eq!(code, 0, "a warning, not an error: {err}");
+    assert_eq!(err.matches("warning:").count(), 1, "stderr: {err}");
+    assert!(
+        err.contains("tests/fixtures/cartwheel_case1.toml: case 1: at the start of phase 2 (right_foot arrives)")
+            && err.contains("at right_foot[1] in phase 2"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON summary");
+    let h = v["scenarios"][0]["case_one_handovers"].as_array().unwrap();
+    assert_eq!(h.len(), 2);
+    assert!(h[0]["margin"].as_f64().unwrap() > 0.0, "{h:?}");
+    assert!(h[1]["margin"].as_f64().unwrap() < 0.0, "{h:?}");
+    assert_eq!(h[1]["binding"], "right_foot[1]");
+}
+
 #[test]
 fn climb_slope_is_steeper_than_the_friction_angle() {
     let sc = multicontact::model::Scenario::load(&repo().join("scenarios/climb.toml")).unwrap();

@@ -1692,6 +1692,69 @@ fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
     assert!(v1.friction.violation > 10.0, "{:?}", v1.friction);
 }
 
+/// `problem::handover`'s case-1 distribution is the planner's F2: at every boundary of
+/// climb's converged case-1 plan, the wrench its forces make just before the boundary,
+/// distributed by `handover::distribution` over the next phase's stance targets, is what
+/// the dynamics give just after it; and no boundary of the plan has more room in both
+/// sides' cones than the linear program's best.
+#[test]
+fn case_one_handover_is_the_planners_force_distribution_at_every_boundary() {
+    use multicontact::problem::handover::{boundary_points, distribution, handover};
+    let path = repo().join("validation/plans/climb_case1.plan.json");
+    let (pf, sc) = multicontact::log::read::load_plan(&path).expect("the committed plan");
+    let pb = Problem::new(sc).unwrap();
+    let sc = &pb.sc;
+    let mu = sc.friction * (1.0 - sc.planner.friction_margin);
+    let mut r = multicontact::sim::reference::Reference::new(&pb, &pf.parameters);
+    let starts = r.phase_starts().to_vec();
+    for k in 1..sc.phases.len() {
+        let (before, after) = (r.sample(starts[k] - 1e-9), r.sample(starts[k] + 1e-9));
+        assert_eq!((before.phase, after.phase), (k - 1, k));
+        let mut w = [0.0; 3];
+        for p in &before.points {
+            w[0] += p.force[0];
+            w[1] += p.force[1];
+            w[2] += p.pos[0] * p.force[1] - p.pos[1] * p.force[0];
+        }
+        let points = boundary_points(sc, k);
+        let maps = distribution(&points, sc.planner.tangential_weight);
+        assert_eq!(points.len(), after.points.len());
+        let mut worst = 0.0f64;
+        for ((bp, m), p) in points.iter().zip(&maps).zip(&after.points) {
+            assert_eq!((bp.body, bp.point), (p.body, p.point));
+            for row in 0..2 {
+                let f: f64 = (0..3).map(|j| m[row][j] * w[j]).sum();
+                worst = worst.max((f - p.force[row]).abs());
+            }
+        }
+        // Forces of hundreds of newtons, stance points within 1e-4 m of their targets.
+        assert!(worst < 0.5, "boundary {k}: {worst} N off F2");
+        let load: f64 = before
+            .points
+            .iter()
+            .chain(&after.points)
+            .map(|p| p.normal)
+            .sum::<f64>()
+            / 2.0;
+        let least = before
+            .points
+            .iter()
+            .chain(&after.points)
+            .map(|p| mu * p.normal - p.tangential.abs())
+            .fold(f64::INFINITY, f64::min);
+        let best = handover(sc, k).unwrap().margin;
+        assert!(
+            least / load >= -1e-9,
+            "boundary {k}: the plan holds its cones"
+        );
+        assert!(
+            least / load <= best + 1e-3,
+            "boundary {k}: {} > {best}",
+            least / load
+        );
+    }
+}
+
 /// Climb in case 2, session 39's plan (warm-started from the case-3 plan across cases,
 /// `ParamMap::carry`, and converged after 304 iterations over three runs): every
 /// inequality holds densely, the closure is within 1e-4, and its cost lies between the
