@@ -1626,6 +1626,23 @@ fn spline_boundary_units_scale_the_derivative_rows() {
     assert_eq!(sc.planner.boundary_units, BoundaryUnits::Spline);
 }
 
+/// Issue 4's criterion for a converged plan: every inequality family within 1e-6 in its
+/// own units at the dense samples, the closure within 1e-4 m and 1e-4 rad.
+fn assert_meets_the_dense_criterion(v: &multicontact::problem::verify::Verification) {
+    for (name, w) in [
+        ("joint position", &v.joint_position),
+        ("joint velocity", &v.joint_velocity),
+        ("torque", &v.torque),
+        ("friction", &v.friction),
+        ("clearance", &v.clearance),
+    ] {
+        assert!(w.violation <= 1e-6, "{name}: {w:?}");
+    }
+    for w in [&v.closure_position, &v.closure_angle] {
+        assert!(w.violation <= 1e-4, "closure: {w:?}");
+    }
+}
+
 /// Climb in case 1 (β = 1), which the paper reports infeasible without internal forces
 /// (Sec. IV-D), holds every friction cone in ours: the committed plan (session 37's 149
 /// cold iterations, then session 39's 98 warm ones to convergence), verified densely.
@@ -1645,21 +1662,7 @@ fn climb_in_case_one_holds_its_friction_cones_by_the_weighting_alone() {
     let mut unit = sc.clone();
     let pb = Problem::new(sc).unwrap();
     let v = pb.verify(&pf.parameters, 201);
-    for (name, w) in [
-        ("joint position", &v.joint_position),
-        ("joint velocity", &v.joint_velocity),
-        ("torque", &v.torque),
-        ("friction", &v.friction),
-        ("clearance", &v.clearance),
-    ] {
-        assert!(w.violation <= 1e-6, "{name}: {w:?}");
-    }
-    assert!(
-        v.closure_position.violation <= 1e-4,
-        "{:?}",
-        v.closure_position
-    );
-    assert!(v.closure_angle.violation <= 1e-4, "{:?}", v.closure_angle);
+    assert_meets_the_dense_criterion(&v);
     // The squeeze: at the motion's start the hand's normal force on the wall is
     // horizontal and the feet's horizontal forces oppose it.
     let hand = pb
@@ -1772,21 +1775,7 @@ fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
     assert_eq!((pb.sc.name.as_str(), pb.sc.planner.case), ("climb", 2));
     assert_eq!(pf.status, "converged");
     let v = pb.verify(&pf.parameters, 201);
-    for (name, w) in [
-        ("joint position", &v.joint_position),
-        ("joint velocity", &v.joint_velocity),
-        ("torque", &v.torque),
-        ("friction", &v.friction),
-        ("clearance", &v.clearance),
-    ] {
-        assert!(w.violation <= 1e-6, "{name}: {w:?}");
-    }
-    assert!(
-        v.closure_position.violation <= 1e-4,
-        "{:?}",
-        v.closure_position
-    );
-    assert!(v.closure_angle.violation <= 1e-4, "{:?}", v.closure_angle);
+    assert_meets_the_dense_criterion(&v);
     let (_, pb3, cost3) = load("climb.plan.json");
     let (_, pb1, cost1) = load("climb_case1.plan.json");
     assert_eq!((pb3.sc.planner.case, pb1.sc.planner.case), (3, 1));
