@@ -71,6 +71,8 @@ pub struct PlannerFile {
     pub boundary_units: Option<BoundaryUnits>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub convexify: Option<Convexify>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remainder_trust: Option<f64>,
     /// Instants where every inequality of an interval is also a row at its exact value
     /// (besides the interval's ends). Written by the planner's dense refinement.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -217,6 +219,9 @@ pub struct PlannerSettings {
     pub closure_anchor: ClosureAnchor,
     pub boundary_units: BoundaryUnits,
     pub convexify: Convexify,
+    /// How far the trust region lets a remainder's epigraph variable move per unit of
+    /// radius, in its function's units (README, "The planner today", session 40).
+    pub remainder_trust: f64,
     /// The least planned friction margin (DESIGN.md's `(μ f_n − |f_t|) / (μ f_n)`):
     /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that
     /// share before it slips. 0 is the paper's cone.
@@ -248,6 +253,7 @@ impl Default for PlannerSettings {
             closure_anchor: ClosureAnchor::Centre,
             boundary_units: BoundaryUnits::Si,
             convexify: Convexify::Blocks,
+            remainder_trust: 1.0,
             friction_margin: 0.0,
             exact_instants: Vec::new(),
         }
@@ -278,6 +284,7 @@ impl PlannerSettings {
             friction_margin: Some(self.friction_margin),
             boundary_units: Some(self.boundary_units),
             convexify: Some(self.convexify),
+            remainder_trust: Some(self.remainder_trust),
             exact_instants: (!self.exact_instants.is_empty()).then(|| self.exact_instants.clone()),
         }
     }
@@ -305,6 +312,7 @@ impl PlannerSettings {
             closure_anchor: p.closure_anchor.unwrap_or(d.closure_anchor),
             boundary_units: p.boundary_units.unwrap_or(d.boundary_units),
             convexify: p.convexify.unwrap_or(d.convexify),
+            remainder_trust: p.remainder_trust.unwrap_or(d.remainder_trust),
             friction_margin: p.friction_margin.unwrap_or(d.friction_margin),
             exact_instants: p.exact_instants.clone().unwrap_or_default(),
         };
@@ -374,6 +382,17 @@ impl PlannerSettings {
             return Err(err(
                 "friction_margin",
                 format!("must be in [0, 1), got {}", s.friction_margin),
+            ));
+        }
+        finite(
+            file,
+            &format!("{prefix}remainder_trust"),
+            &[s.remainder_trust],
+        )?;
+        if s.remainder_trust <= 0.0 {
+            return Err(err(
+                "remainder_trust",
+                format!("must be positive, got {}", s.remainder_trust),
             ));
         }
         if !(3..=7).contains(&s.degree) {
@@ -757,6 +776,7 @@ fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
         friction_margin: o.friction_margin.or(base.friction_margin),
         boundary_units: o.boundary_units.or(base.boundary_units),
         convexify: o.convexify.or(base.convexify),
+        remainder_trust: o.remainder_trust.or(base.remainder_trust),
         exact_instants: o
             .exact_instants
             .clone()

@@ -40,11 +40,6 @@ use transcription::{
 /// band the computed base holds exactly) off their degenerate corner `r = 0`.
 const REMAINDER_FLOOR: f64 = 3e-4;
 
-/// The trust region lets a remainder's epigraph variable move this many of its
-/// function's units per unit of radius: it only follows its function's coefficients,
-/// which the region on P already limits.
-const REMAINDER_TRUST_SCALE: f64 = 1.0;
-
 /// Dual directions per pass.
 pub const DIRS: usize = 16;
 type D = Dual<DIRS>;
@@ -677,10 +672,14 @@ impl Problem {
         i.checked_sub(self.n_params()).map(|k| self.aux_rows[k])
     }
 
-    /// The trust region's unit for epigraph variable `i`.
+    /// The trust region's unit for epigraph variable `i`: `remainder_trust` of its
+    /// function's units. It only follows its function's coefficients, which the region
+    /// on P already limits; but far from feasible a remainder falls by thousands of
+    /// units in a step, and at 1 the variables then lag behind it, each step's longest
+    /// component (README, "The planner today", session 40).
     pub fn aux_trust_scale(&self, i: usize) -> Option<f64> {
         self.aux_row(i)
-            .map(|r| REMAINDER_TRUST_SCALE * self.rows[r].scale)
+            .map(|r| self.sc.planner.remainder_trust * self.rows[r].scale)
     }
 
     /// The continuous families' function values at one instant, inequalities then

@@ -431,6 +431,19 @@ fn friction_margin_must_leave_a_cone() {
 }
 
 #[test]
+fn remainder_trust_must_be_positive() {
+    let d = broken("remainder-trust", WALK, |t| {
+        replace_once(t, "case = 3", "case = 3\nremainder_trust = 0.0")
+    });
+    expect_error(
+        &d,
+        WALK,
+        "walk.toml",
+        &["planner.remainder_trust", "must be positive"],
+    );
+}
+
+#[test]
 fn exact_instants_must_fit_the_phases() {
     let d = broken("instant-phase", WALK, |t| {
         replace_once(

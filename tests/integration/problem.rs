@@ -1732,30 +1732,50 @@ fn case_one_handover_is_the_planners_force_distribution_at_every_boundary() {
         }
         // Forces of hundreds of newtons, stance points within 1e-4 m of their targets.
         assert!(worst < 0.5, "boundary {k}: {worst} N off F2");
-        let load: f64 = before
-            .points
-            .iter()
-            .chain(&after.points)
-            .map(|p| p.normal)
-            .sum::<f64>()
-            / 2.0;
-        let least = before
-            .points
-            .iter()
-            .chain(&after.points)
-            .map(|p| mu * p.normal - p.tangential.abs())
-            .fold(f64::INFINITY, f64::min);
+        let room = room_at_boundary(&before, &after, mu);
         let best = handover(sc, k).unwrap().margin;
-        assert!(
-            least / load >= -1e-9,
-            "boundary {k}: the plan holds its cones"
-        );
-        assert!(
-            least / load <= best + 1e-3,
-            "boundary {k}: {} > {best}",
-            least / load
-        );
+        assert!(room >= -1e-9, "boundary {k}: the plan holds its cones");
+        assert!(room <= best + 1e-3, "boundary {k}: {room} > {best}");
     }
+}
+
+/// The least cone margin `μ f_n − |f_t|` of both sides of a boundary, per unit of normal
+/// load (both sides' normal forces summing to 2), as `handover` measures it.
+fn room_at_boundary(
+    before: &multicontact::sim::reference::Sample,
+    after: &multicontact::sim::reference::Sample,
+    mu: f64,
+) -> f64 {
+    let both = || before.points.iter().chain(&after.points);
+    let load: f64 = both().map(|p| p.normal).sum::<f64>() / 2.0;
+    let least = both()
+        .map(|p| mu * p.normal - p.tangential.abs())
+        .fold(f64::INFINITY, f64::min);
+    least / load
+}
+
+/// Case 1 converges on a cartwheel whose touchdown leaves room (`handover`: +1.12e-2
+/// landing at 1.3 m, against −2.69e-3 at the benchmark's 1.6 m): session 40's cold plan
+/// of `scenarios/cartwheel_near.toml` (453 iterations, `remainder_trust = 100`) meets the
+/// dense criterion, and at the touchdown it uses part of the room the program finds.
+#[test]
+fn cartwheel_near_converges_in_case_one() {
+    use multicontact::problem::handover::handover;
+    let path = repo().join("validation/plans/cartwheel_near_case1.plan.json");
+    let (pf, sc) = multicontact::log::read::load_plan(&path).expect("the committed plan");
+    assert_eq!((sc.name.as_str(), sc.planner.case), ("cartwheel_near", 1));
+    assert_eq!(pf.status, "converged");
+    let pb = Problem::new(sc).unwrap();
+    assert_meets_the_dense_criterion(&pb.verify(&pf.parameters, 201));
+    let mut r = multicontact::sim::reference::Reference::new(&pb, &pf.parameters);
+    let t = r.phase_starts()[2];
+    let (before, after) = (r.sample(t - 1e-9), r.sample(t + 1e-9));
+    let room = room_at_boundary(&before, &after, pb.sc.friction);
+    let best = handover(&pb.sc, 2).unwrap().margin;
+    assert!(
+        best > 1e-2 && (-1e-9..=best + 1e-3).contains(&room),
+        "{room} of {best}"
+    );
 }
 
 /// Climb in case 2, session 39's plan (warm-started from the case-3 plan across cases,
