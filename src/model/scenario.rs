@@ -320,17 +320,7 @@ impl PlannerSettings {
         if !(1..=3).contains(&s.case) {
             return Err(err("case", format!("must be 1, 2 or 3, got {}", s.case)));
         }
-        finite(
-            file,
-            &format!("{prefix}tangential_weight"),
-            &[s.tangential_weight],
-        )?;
-        if s.tangential_weight <= 0.0 {
-            return Err(err(
-                "tangential_weight",
-                format!("must be positive, got {}", s.tangential_weight),
-            ));
-        }
+        positive(file, prefix, "tangential_weight", s.tangential_weight)?;
         if !TAYLOR_ORDERS.contains(&s.taylor_order) {
             return Err(err(
                 "taylor_order",
@@ -384,17 +374,7 @@ impl PlannerSettings {
                 format!("must be in [0, 1), got {}", s.friction_margin),
             ));
         }
-        finite(
-            file,
-            &format!("{prefix}remainder_trust"),
-            &[s.remainder_trust],
-        )?;
-        if s.remainder_trust <= 0.0 {
-            return Err(err(
-                "remainder_trust",
-                format!("must be positive, got {}", s.remainder_trust),
-            ));
-        }
+        positive(file, prefix, "remainder_trust", s.remainder_trust)?;
         if !(3..=7).contains(&s.degree) {
             return Err(err(
                 "degree",
@@ -752,6 +732,19 @@ impl Scenario {
     pub fn total_intervals(&self) -> usize {
         self.phases.iter().map(|p| p.intervals).sum()
     }
+}
+
+/// A setting that must be a positive finite number.
+fn positive(file: &str, prefix: &str, name: &str, v: f64) -> Result<()> {
+    finite(file, &format!("{prefix}{name}"), &[v])?;
+    if v <= 0.0 {
+        return Err(Error::input(
+            file,
+            format!("{prefix}{name}"),
+            format!("must be positive, got {v}"),
+        ));
+    }
+    Ok(())
 }
 
 fn merge_planner(base: &PlannerFile, o: &PlannerFile) -> PlannerFile {
