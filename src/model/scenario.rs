@@ -460,6 +460,12 @@ pub struct Scenario {
 const ON_SURFACE_TOLERANCE: f64 = 1e-6;
 
 impl Scenario {
+    /// The planned friction coefficient `μ' = (1 − friction_margin) μ`: the cones the
+    /// planner and its dense verifier hold (README, "friction_margin").
+    pub fn planned_friction(&self) -> f64 {
+        self.friction * (1.0 - self.planner.friction_margin)
+    }
+
     pub fn load(path: &Path) -> Result<Scenario> {
         let text = toml_file::read_text(path)?;
         let file = path.display().to_string();

@@ -125,7 +125,7 @@ impl Continuous for FrictionCone {
         m: &Motion<S, N>,
         out: &mut Vec<Taylor<S, N>>,
     ) {
-        let mu = sc.friction * (1.0 - sc.planner.friction_margin);
+        let mu = sc.planned_friction();
         for p in &m.points {
             out.push(p.tangential - p.normal * mu);
             out.push(-p.tangential - p.normal * mu);

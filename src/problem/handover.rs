@@ -94,9 +94,6 @@ pub struct Handover {
     /// normal load (the normal forces of both sides sum to 2). Negative: only the zero
     /// wrench holds both sides' cones.
     pub margin: f64,
-    /// The wrench that attains it (`F_x`, `F_y` and the moment about the origin, scaled as
-    /// `margin`).
-    pub wrench: [f64; 3],
     /// The binding point at that wrench: (phase, body, point).
     pub worst: (usize, usize, usize),
 }
@@ -110,7 +107,7 @@ pub fn handovers(sc: &Scenario) -> Vec<Option<Handover>> {
 /// The boundary between phases `k − 1` and `k`.
 pub fn handover(sc: &Scenario, k: usize) -> Option<Handover> {
     let alpha = sc.planner.tangential_weight;
-    let mu = sc.friction * (1.0 - sc.planner.friction_margin);
+    let mu = sc.planned_friction();
     let bodies = |p: usize| -> Vec<usize> { sc.phases[p].stances.iter().map(|s| s.body).collect() };
     let (before, after) = (bodies(k - 1), bodies(k));
     // Variables (F_x, F_y, M, t); maximise t.
@@ -151,7 +148,6 @@ pub fn handover(sc: &Scenario, k: usize) -> Option<Handover> {
     ) {
         return None;
     }
-    let x = &sol.x;
     // The binding row carries the largest multiplier.
     let worst = (0..owners.len())
         .max_by(|&a, &b| sol.z_in[a].total_cmp(&sol.z_in[b]))
@@ -168,8 +164,7 @@ pub fn handover(sc: &Scenario, k: usize) -> Option<Handover> {
             .filter(|b| !after.contains(b))
             .copied()
             .collect(),
-        margin: x[3],
-        wrench: [x[0], x[1], x[2]],
+        margin: sol.x[3],
         worst,
     })
 }

@@ -1707,7 +1707,7 @@ fn case_one_handover_is_the_planners_force_distribution_at_every_boundary() {
     let (pf, sc) = multicontact::log::read::load_plan(&path).expect("the committed plan");
     let pb = Problem::new(sc).unwrap();
     let sc = &pb.sc;
-    let mu = sc.friction * (1.0 - sc.planner.friction_margin);
+    let mu = sc.planned_friction();
     let mut r = multicontact::sim::reference::Reference::new(&pb, &pf.parameters);
     let starts = r.phase_starts().to_vec();
     for k in 1..sc.phases.len() {
