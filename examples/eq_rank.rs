@@ -1,5 +1,7 @@
 //! `cargo run --release --example eq_rank -- PLAN.json`: singular values of the scaled
-//! equality Jacobian at a saved plan, to see whether the equalities are independent.
+//! equality Jacobian at a saved plan, to see whether the equalities are independent, and
+//! whether their linearisation can be met: the least-squares step with singular values
+//! below a cut dropped, its length and the residual it leaves.
 
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
@@ -29,6 +31,21 @@ fn main() {
         if k < 3 || k + 40 >= s.len() {
             println!("σ[{k}] = {v:.3e}  ({:.1e} of σmax)", v / smax);
         }
+    }
+    let g = nalgebra::DVector::from_iterator(
+        eq.len(),
+        eq.iter().map(|&i| ev.values[i] / pb.rows[i].scale),
+    );
+    let full = j.clone().svd(true, true);
+    for cut in [1e-10, 1e-6, 1e-4] {
+        let d = full.solve(&(-&g), cut * smax).expect("svd with u and v");
+        let res = &j * &d + &g;
+        println!(
+            "cut {cut:.0e} of σmax: step |d|∞ {:.3e}, residual |J d + g|∞ {:.3e} (|g|∞ {:.3e})",
+            d.amax(),
+            res.amax(),
+            g.amax()
+        );
     }
     // Rows that take part in the weakest directions: left singular vectors of J.
     let svd_u = j.svd(true, false);

@@ -468,7 +468,7 @@ pub struct PlanArgs {
     #[arg(long)]
     pub continuity: Option<usize>,
     /// Band on the closure residual over every interval, m and rad (0: off)
-    #[arg(long, value_name = "TOL")]
+    #[arg(long, value_name = "TOL", allow_negative_numbers = true)]
     pub closure_tolerance: Option<f64>,
     /// The Lagrangian's curvature model: learned (BFGS), computed per block from the
     /// first step (best to refine a warm start), or auto (BFGS until the cost stalls,
@@ -484,7 +484,7 @@ pub struct PlanArgs {
     /// The least planned friction margin m in [0, 1): the plan keeps |f_t| ≤ (1 − m) μ f_n
     /// at every stance point, so the replayed forces may err by that share of the cone
     /// before a foot slips (default 0, the paper's cone)
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub friction_margin: Option<f64>,
     /// Units of the phase boundaries' velocity and acceleration rows: si (rad/s, rad/s²;
     /// the default) or spline (what a control point makes of them in the shortest
@@ -497,6 +497,11 @@ pub struct PlanArgs {
     /// on walk; README, "The planner today", session 36)
     #[arg(long, value_enum)]
     pub convexify: Option<crate::model::scenario::Convexify>,
+    /// How far the trust region lets each remainder's epigraph variable move per unit of
+    /// radius, in its function's units (default 1; cartwheel_near's case 1 converged
+    /// cold at 100 and lagged at 1; README, "The planner today", session 40)
+    #[arg(long, value_name = "UNITS", allow_negative_numbers = true)]
+    pub remainder_trust: Option<f64>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -521,6 +526,7 @@ impl PlanArgs {
             friction_margin: self.friction_margin,
             boundary_units: self.boundary_units,
             convexify: self.convexify,
+            remainder_trust: self.remainder_trust,
             ..Default::default()
         }
     }

@@ -554,7 +554,7 @@ fn solve_once<N: Nlp>(
         }
         if trace() {
             eprintln!(
-                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, {solves} solves {:.0} ms, {} ip iterations{}",
+                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, {solves} solves {:.0} ms, {} ip iterations, {:?}{}",
                 qp.n,
                 qp.b_eq.len(),
                 qp.b_in.len(),
@@ -562,6 +562,7 @@ fn solve_once<N: Nlp>(
                 (t_solve - t_build).as_secs_f64() * 1e3,
                 t_solve.elapsed().as_secs_f64() * 1e3,
                 sol.iterations,
+                sol.status,
                 match sol.first_status {
                     Some(s) => format!(
                         " (retried after {s:?}, {})",

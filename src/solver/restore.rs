@@ -90,8 +90,8 @@ pub(super) fn restore<N: Nlp>(
         let after = violation(nlp, &next.gs);
         if trace() {
             eprintln!(
-                "  restore (radius {radius:.0e}): violation {before:.3e} -> {after:.3e}, cost {:.6}",
-                next.ev.f
+                "  restore (radius {radius:.0e}): violation {before:.3e} -> {after:.3e}, cost {:.6}; QP {:?} after {} ip iterations",
+                next.ev.f, sol.status, sol.iterations
             );
         }
         if after < before {

@@ -217,6 +217,47 @@ fn the_whole_sum_curvature_model_plans_the_short_motion_to_the_same_cost() {
     assert!(err.contains("whole") && err.contains("convexify"), "{err}");
 }
 
+/// `--remainder-trust` overrides the scenario's `[planner] remainder_trust`: the plan
+/// records it, and a value that is not positive is bad input naming the setting.
+#[test]
+fn the_remainder_trust_flag_reaches_the_plan() {
+    let dir = temp_dir("plan-remainder-trust");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let out = dir.join("trust.plan.json");
+    let (code, _, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "--remainder-trust",
+            "7.5",
+            "--max-iterations",
+            "1",
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ],
+        &dir,
+    );
+    assert!(code == 0 || code == 1, "{err}");
+    let (_, sc) = multicontact::planner::PlanFile::load(&out).unwrap();
+    assert_eq!(sc.planner.remainder_trust, 7.5);
+    for bad in ["0", "-1", "nan"] {
+        let (code, _, err) = run(
+            &[
+                "plan",
+                fixture.to_str().unwrap(),
+                "--remainder-trust",
+                bad,
+                "-q",
+            ],
+            &dir,
+        );
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("remainder_trust"), "{bad}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{bad}: {err}");
+    }
+}
+
 #[test]
 fn a_plan_that_does_not_converge_exits_one_and_is_still_written() {
     let dir = temp_dir("plan-limit");
