@@ -1778,19 +1778,22 @@ fn cartwheel_near_converges_in_case_one() {
     );
 }
 
+/// A committed plan of `validation/plans`, its problem and its cost.
+fn committed_plan(name: &str) -> (multicontact::planner::PlanFile, Problem, f64) {
+    let path = repo().join("validation/plans").join(name);
+    let (pf, sc) = multicontact::log::read::load_plan(&path).expect("a committed plan");
+    let pb = Problem::new(sc).unwrap();
+    let cost = pb.evaluate(&pb.variables(&pf.parameters), false).cost;
+    (pf, pb, cost)
+}
+
 /// Climb in case 2, session 39's plan (warm-started from the case-3 plan across cases,
 /// `ParamMap::carry`, and converged after 304 iterations over three runs): every
 /// inequality holds densely, the closure is within 1e-4, and its cost lies between the
 /// committed case-3 and case-1 plans', the paper's order (Table IV).
 #[test]
 fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
-    let load = |name: &str| {
-        let path = repo().join("validation/plans").join(name);
-        let (pf, sc) = multicontact::log::read::load_plan(&path).expect("a committed plan");
-        let pb = Problem::new(sc).unwrap();
-        let cost = pb.evaluate(&pb.variables(&pf.parameters), false).cost;
-        (pf, pb, cost)
-    };
+    let load = committed_plan;
     let (pf, pb, cost2) = load("climb_case2.plan.json");
     assert_eq!((pb.sc.name.as_str(), pb.sc.planner.case), ("climb", 2));
     assert_eq!(pf.status, "converged");
@@ -1800,4 +1803,30 @@ fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
     let (_, pb1, cost1) = load("climb_case1.plan.json");
     assert_eq!((pb3.sc.planner.case, pb1.sc.planner.case), (3, 1));
     assert!(cost3 < cost2 && cost2 < cost1, "{cost3} {cost2} {cost1}");
+}
+
+/// cartwheel_near in cases 3 and 2 (session 41): cold with the paper's centre rows each
+/// stalled on the touchdown interval's closure rows (scaled violation 2e-6), and warm
+/// from there with `closure_anchor = "boundary"` each converged. Both meet the dense
+/// criterion, and with case 1's plan the costs are in the paper's order (Table IV).
+#[test]
+fn cartwheel_near_converges_in_cases_three_and_two_in_the_papers_cost_order() {
+    let mut costs = Vec::new();
+    for case in [3, 2, 1] {
+        let (pf, pb, cost) = committed_plan(&format!("cartwheel_near_case{case}.plan.json"));
+        assert_eq!(
+            (pb.sc.name.as_str(), pb.sc.planner.case),
+            ("cartwheel_near", case)
+        );
+        assert_eq!(pf.status, "converged", "case {case}");
+        if case != 1 {
+            assert_eq!(
+                pb.sc.planner.closure_anchor,
+                multicontact::model::scenario::ClosureAnchor::Boundary
+            );
+            assert_meets_the_dense_criterion(&pb.verify(&pf.parameters, 201));
+        }
+        costs.push(cost);
+    }
+    assert!(costs[0] < costs[1] && costs[1] < costs[2], "{costs:?}");
 }
