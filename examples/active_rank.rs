@@ -8,7 +8,7 @@
 
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -31,20 +31,7 @@ fn main() {
             x[c] - lo[c] > 1e-9 * (1.0 + lo[c].abs()) && hi[c] - x[c] > 1e-9 * (1.0 + hi[c].abs())
         })
         .collect();
-    let mut col = vec![usize::MAX; x.len()];
-    for (k, &c) in free.iter().enumerate() {
-        col[c] = k;
-    }
-    let mut row = vec![usize::MAX; pb.rows.len()];
-    for (k, &i) in active.iter().enumerate() {
-        row[i] = k;
-    }
-    let mut j = DMatrix::<f64>::zeros(active.len(), free.len());
-    for &(r, c, v) in &ev.jacobian {
-        if row[r] != usize::MAX && col[c] != usize::MAX {
-            j[(row[r], col[c])] += v / pb.rows[r].scale;
-        }
-    }
+    let j = pb.scaled_jacobian(&ev, &active, &free);
     let g = DVector::from_iterator(active.len(), active.iter().map(|&i| scaled(i)));
     let n_eq = active.iter().filter(|&&i| pb.rows[i].equality).count();
     println!(

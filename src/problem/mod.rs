@@ -706,18 +706,37 @@ impl Problem {
         let eq: Vec<usize> = (0..self.rows.len())
             .filter(|&i| self.rows[i].equality)
             .collect();
-        let mut pos = vec![usize::MAX; self.rows.len()];
-        for (k, &i) in eq.iter().enumerate() {
-            pos[i] = k;
-        }
-        let np = self.n_params();
-        let mut j = nalgebra::DMatrix::<f64>::zeros(eq.len(), np);
+        let params: Vec<usize> = (0..self.n_params()).collect();
+        let j = self.scaled_jacobian(ev, &eq, &params);
+        (eq, j)
+    }
+
+    /// The dense Jacobian of `rows` over the variables `columns` from `ev` (evaluated
+    /// with derivatives), each row divided by its unit as the solver scales it.
+    pub fn scaled_jacobian(
+        &self,
+        ev: &Evaluation,
+        rows: &[usize],
+        columns: &[usize],
+    ) -> nalgebra::DMatrix<f64> {
+        let position = |n: usize, of: &[usize]| {
+            let mut pos = vec![usize::MAX; n];
+            for (k, &i) in of.iter().enumerate() {
+                pos[i] = k;
+            }
+            pos
+        };
+        let (row, col) = (
+            position(self.rows.len(), rows),
+            position(self.n_vars(), columns),
+        );
+        let mut j = nalgebra::DMatrix::<f64>::zeros(rows.len(), columns.len());
         for &(r, c, v) in &ev.jacobian {
-            if pos[r] != usize::MAX && c < np {
-                j[(pos[r], c)] += v / self.rows[r].scale;
+            if row[r] != usize::MAX && col[c] != usize::MAX {
+                j[(row[r], col[c])] += v / self.rows[r].scale;
             }
         }
-        (eq, j)
+        j
     }
 
     /// Evaluates every row and the cost at the solver's variables `p` (P and the

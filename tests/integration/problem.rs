@@ -1793,14 +1793,13 @@ fn committed_plan(name: &str) -> (multicontact::planner::PlanFile, Problem, f64)
 /// committed case-3 and case-1 plans', the paper's order (Table IV).
 #[test]
 fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
-    let load = committed_plan;
-    let (pf, pb, cost2) = load("climb_case2.plan.json");
+    let (pf, pb, cost2) = committed_plan("climb_case2.plan.json");
     assert_eq!((pb.sc.name.as_str(), pb.sc.planner.case), ("climb", 2));
     assert_eq!(pf.status, "converged");
     let v = pb.verify(&pf.parameters, 201);
     assert_meets_the_dense_criterion(&v);
-    let (_, pb3, cost3) = load("climb.plan.json");
-    let (_, pb1, cost1) = load("climb_case1.plan.json");
+    let (_, pb3, cost3) = committed_plan("climb.plan.json");
+    let (_, pb1, cost1) = committed_plan("climb_case1.plan.json");
     assert_eq!((pb3.sc.planner.case, pb1.sc.planner.case), (3, 1));
     assert!(cost3 < cost2 && cost2 < cost1, "{cost3} {cost2} {cost1}");
 }
