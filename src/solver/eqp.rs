@@ -27,7 +27,7 @@
 //! the Newton step had broken too. The repair now falls back to the first row the step
 //! breaks (see [`active_set_step`]).
 
-use super::qp::{Qp, QpSolution};
+use super::qp::{Qp, QpSolution, Rung};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -706,6 +706,7 @@ pub fn correction(
         iterations: 0,
         first_status: None,
         retries: 0,
+        rung: Rung::Tight,
     };
     newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
@@ -795,6 +796,7 @@ mod tests {
             iterations: 0,
             first_status: None,
             retries: 0,
+            rung: Rung::Tight,
         }
     }
 
@@ -958,6 +960,7 @@ mod tests {
             iterations: 0,
             first_status: None,
             retries: 0,
+            rung: Rung::Tight,
         };
         let mut all = active_rows(&p, &sol);
         assert_eq!(all, vec![true, false, false]);

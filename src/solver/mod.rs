@@ -374,6 +374,8 @@ fn solve_once<N: Nlp>(
             .collect()
     };
     let mut qp_tol = LOOSE_QP_TOL;
+    // The settings the next step QP starts at (see `qp::Rung`).
+    let mut qp_rung = qp::Rung::Tight;
     // Whether the blocks hold the computed curvature (see CURVATURE_WINDOW) rather
     // than BFGS's.
     let mut computed_curvature = false;
@@ -500,7 +502,8 @@ fn solve_once<N: Nlp>(
         };
         let (mut qp, mut map) = step_qp(&forced, screened.then_some(&screen));
         let t_solve = Instant::now();
-        let mut sol = qp.solve_by(qp_tol, st.deadline);
+        let mut sol = qp.solve_from(qp_tol, st.deadline, qp_rung);
+        qp_rung = qp_rung.next(&sol);
         let mut solves = 1;
         // Unscreened, a QP is re-solved at most three times (rows beyond the reach);
         // screened, until the screen holds or is dropped, and then once unscreened.
@@ -538,7 +541,8 @@ fn solve_once<N: Nlp>(
                 );
             }
             (qp, map) = step_qp(&forced, screened.then_some(&screen));
-            sol = qp.solve_by(qp_tol, st.deadline);
+            sol = qp.solve_from(qp_tol, st.deadline, qp_rung);
+            qp_rung = qp_rung.next(&sol);
             solves += 1;
         }
         let qp_rows = qp.b_in.len();
@@ -563,12 +567,10 @@ fn solve_once<N: Nlp>(
                 t_solve.elapsed().as_secs_f64() * 1e3,
                 sol.iterations,
                 sol.status,
-                match sol.first_status {
-                    Some(s) => format!(
-                        " (retried after {s:?}, {})",
-                        if sol.retries > 1 { "robust" } else { "regularised" }
-                    ),
-                    None => String::new(),
+                match (sol.first_status, sol.rung) {
+                    (Some(s), r) => format!(" (retried after {s:?}, {})", r.name()),
+                    (None, qp::Rung::Tight) => String::new(),
+                    (None, r) => format!(" ({})", r.name()),
                 }
             );
         }
@@ -956,7 +958,7 @@ fn solve_once<N: Nlp>(
                         (reoptimise && screened).then_some(soc_screen),
                         tolerated,
                     );
-                    (qp2.solve_by(qp_tol, st.deadline), map2)
+                    (qp2.solve_from(qp_tol, st.deadline, qp_rung), map2)
                 };
                 let soc_clock = Instant::now();
                 let (mut sol2, mut map2) = solve_soc(&soc_forced, &soc_screen);

@@ -44,10 +44,12 @@ pub struct QpSolution {
     pub status: SolverStatus,
     /// Interior-point iterations (every attempt's when a retry was needed).
     pub iterations: u32,
-    /// The tight solve's status when a retry was needed.
+    /// The first attempt's status when a retry was needed.
     pub first_status: Option<SolverStatus>,
-    /// Retries made: 0, 1 ([`regularised_settings`]) or 2 (then [`robust_settings`]).
+    /// Retries made: 0, 1 or 2 (see [`Rung`]).
     pub retries: u32,
+    /// The settings of the attempt whose result this is.
+    pub rung: Rung,
 }
 
 /// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
@@ -69,44 +71,109 @@ impl Qp {
     /// of cartwheel's first QPs takes 3-11 s, so a budget checked only between QPs was
     /// overrun severalfold.
     pub fn solve_by(&self, tol: f64, deadline: Option<Instant>) -> QpSolution {
+        self.solve_from(tol, deadline, Rung::Tight)
+    }
+
+    /// As [`Qp::solve_by`], the first attempt at the settings `first` (see [`Rung`]).
+    pub fn solve_from(&self, tol: f64, deadline: Option<Instant>, first: Rung) -> QpSolution {
         let n = self.n;
         let m_eq = self.b_eq.len();
         let (p, a, b, cones) = self.clarabel_data();
-        let within = |mut s: DefaultSettings<f64>| {
+        let attempt = |rung: Rung| {
+            let mut s = rung.settings(tol);
             if let Some(d) = deadline {
                 s.time_limit = d.saturating_duration_since(Instant::now()).as_secs_f64();
             }
-            s
+            let mut sol = solve_with(&p, &self.q, &a, &b, &cones, s, m_eq, n);
+            sol.rung = rung;
+            sol
         };
-        let attempt =
-            |s: DefaultSettings<f64>| solve_with(&p, &self.q, &a, &b, &cones, within(s), m_eq, n);
-        let first = attempt(settings_at(tol));
-        if ok(first.status) {
-            self.dump("MULTICONTACT_QP_DUMP_ALL", "solved");
-            return first;
+        let mut sol = attempt(first);
+        let mut iterations = sol.iterations;
+        let first_status = sol.status;
+        let mut retries = 0;
+        for &rung in first.retries() {
+            if ok(sol.status) || sol.status == SolverStatus::MaxTime {
+                break;
+            }
+            sol = attempt(rung);
+            iterations += sol.iterations;
+            retries += 1;
         }
-        if first.status == SolverStatus::MaxTime {
-            return first;
+        // For studying the QPs offline (`examples/qp_settings.rs`): `_both` when every
+        // attempt failed.
+        let what = match (retries, ok(sol.status)) {
+            (0, true) => Some(("MULTICONTACT_QP_DUMP_ALL", "solved")),
+            (0, false) => None,
+            (_, true) if sol.rung == Rung::Robust => Some(("MULTICONTACT_QP_DUMP", "retried")),
+            (_, true) => Some(("MULTICONTACT_QP_DUMP", "regularised")),
+            (_, false) => Some(("MULTICONTACT_QP_DUMP", "both")),
+        };
+        if let Some((var, what)) = what {
+            self.dump(var, what);
         }
-        let mut middle = attempt(regularised_settings(tol));
-        middle.first_status = Some(first.status);
-        middle.iterations += first.iterations;
-        middle.retries = 1;
-        if ok(middle.status) || middle.status == SolverStatus::MaxTime {
-            self.dump("MULTICONTACT_QP_DUMP", "regularised");
-            return middle;
+        sol.iterations = iterations;
+        if retries > 0 {
+            sol.first_status = Some(first_status);
         }
-        let mut second = attempt(robust_settings());
-        // For studying the failures offline (`examples/qp_settings.rs`); `_both` when the
-        // retries failed too.
-        self.dump(
-            "MULTICONTACT_QP_DUMP",
-            if ok(second.status) { "retried" } else { "both" },
-        );
-        second.first_status = Some(first.status);
-        second.iterations += middle.iterations;
-        second.retries = 2;
-        second
+        sol.retries = retries;
+        sol
+    }
+}
+
+/// The settings a QP is solved at, in the order they are tried: [`settings_at`] the
+/// asked tolerance, then [`regularised_settings`], then [`robust_settings`]. Started at
+/// `Regularised` (because the last QP needed it), the tight settings are tried second.
+///
+/// With the computed curvature most step QPs fail at the tight settings and solve at
+/// the regularised ones: on cartwheel_near (session 41) 287 of 545 cold step QPs and
+/// 379 of 608 warm ones ended in `NumericalError` first, each after 9-37 interior-point
+/// iterations (0.26-1.1 s on dumped ones, against 0.9-1.4 s for the solve that
+/// followed), while on those where the tight settings solve the regularised ones solve
+/// in as many iterations to the same tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Rung {
+    #[default]
+    Tight,
+    Regularised,
+    Robust,
+}
+
+impl Rung {
+    pub fn settings(self, tol: f64) -> DefaultSettings<f64> {
+        match self {
+            Rung::Tight => settings_at(tol),
+            Rung::Regularised => regularised_settings(tol),
+            Rung::Robust => robust_settings(),
+        }
+    }
+
+    /// The settings tried after this first one failed, in order.
+    fn retries(self) -> &'static [Rung] {
+        match self {
+            Rung::Tight => &[Rung::Regularised, Rung::Robust],
+            Rung::Regularised => &[Rung::Tight, Rung::Robust],
+            Rung::Robust => &[],
+        }
+    }
+
+    /// Where the next QP of a sequence starts, after one that ended `sol`: at the
+    /// settings that solved it (the robust retry's loose tolerances never first), else
+    /// where this one started.
+    pub fn next(self, sol: &QpSolution) -> Rung {
+        match (ok(sol.status), sol.rung) {
+            (true, Rung::Robust) => Rung::Regularised,
+            (true, r) => r,
+            (false, _) => self,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Rung::Tight => "tight",
+            Rung::Regularised => "regularised",
+            Rung::Robust => "robust",
+        }
     }
 }
 
@@ -259,6 +326,7 @@ fn solve_with(
                 iterations: 0,
                 first_status: None,
                 retries: 0,
+                rung: Rung::Tight,
             };
         }
     };
@@ -272,5 +340,6 @@ fn solve_with(
         iterations: sol.iterations,
         first_status: None,
         retries: 0,
+        rung: Rung::Tight,
     }
 }

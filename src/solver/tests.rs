@@ -1245,6 +1245,57 @@ fn a_qp_past_its_deadline_stops_without_a_retry() {
     );
 }
 
+/// A QP started at the regularised settings is solved there, and a sequence of QPs
+/// starts where the last one was solved; one that fails every rung (an infeasible one)
+/// is tried at all three, the robust settings last, and leaves the start where it was.
+#[test]
+fn qps_start_at_the_settings_that_solved_the_last_one() {
+    use clarabel::solver::SolverStatus;
+    use qp::{QpSolution, Rung};
+    // min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5
+    let qp = Qp {
+        n: 2,
+        p: vec![(0, 0, 1.0), (1, 1, 1.0)],
+        q: vec![-1.0, 0.0],
+        ineq: vec![(0, 0, 1.0), (0, 1, 1.0)],
+        b_in: vec![0.5],
+        ..Default::default()
+    };
+    let sol = qp.solve_from(1e-9, None, Rung::Regularised);
+    assert_eq!(sol.status, SolverStatus::Solved);
+    assert_eq!(
+        (sol.rung, sol.retries, sol.first_status),
+        (Rung::Regularised, 0, None)
+    );
+    assert!((sol.x[0] - 0.75).abs() < 1e-6 && (sol.x[1] + 0.25).abs() < 1e-6);
+    assert_eq!(Rung::Tight.next(&sol), Rung::Regularised);
+    let tight = qp.solve_by(1e-9, None);
+    assert_eq!((tight.rung, tight.retries), (Rung::Tight, 0));
+    assert_eq!(Rung::Regularised.next(&tight), Rung::Tight);
+    // x₀ ≤ −1 and −x₀ ≤ 0: no point.
+    let infeasible = Qp {
+        n: 1,
+        p: vec![(0, 0, 1.0)],
+        q: vec![0.0],
+        ineq: vec![(0, 0, 1.0), (1, 0, -1.0)],
+        b_in: vec![-1.0, 0.0],
+        ..Default::default()
+    };
+    for start in [Rung::Tight, Rung::Regularised] {
+        let sol = infeasible.solve_from(1e-9, None, start);
+        assert_eq!(sol.status, SolverStatus::PrimalInfeasible);
+        assert_eq!((sol.rung, sol.retries), (Rung::Robust, 2), "from {start:?}");
+        assert_eq!(sol.first_status, Some(SolverStatus::PrimalInfeasible));
+        assert_eq!(start.next(&sol), start);
+    }
+    // The robust retry's loose tolerances are never a first attempt.
+    let robust = QpSolution {
+        rung: Rung::Robust,
+        ..qp.solve_by(1e-9, None)
+    };
+    assert_eq!(Rung::Tight.next(&robust), Rung::Regularised);
+}
+
 #[test]
 fn step_qps_ask_rows_within_the_tolerated_residual_only_not_to_worsen() {
     let nlp = Hs71::standard();
