@@ -61,10 +61,12 @@ pub enum Command {
     /// one is not (all scenarios are still run and reported), 2 on bad input.
     Validate(ValidateArgs),
     /// What a log holds: topics with schemas and message counts, time range, settings,
-    /// the plan's status and the validation summary and verdict.
+    /// the plan's status and the validation summary and verdict. Given a plan file
+    /// (`plan -o NAME.json`), its scenario, settings, status and cost, and the dense
+    /// verifier's largest violation per constraint family.
     ///
     /// Exits 2 for a file that is not MCAP, is truncated (saying how many messages are
-    /// recoverable) or is not a multicontact log.
+    /// recoverable) or is not a multicontact log, and for a plan file that does not load.
     Inspect(InspectArgs),
     /// Run the paper's experiments on our robots and write a Markdown report beside
     /// the paper's figures.
@@ -99,7 +101,7 @@ pub struct ReproduceArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct InspectArgs {
-    /// A log written by plan, simulate or validate
+    /// A log written by plan, simulate or validate, or a plan file written by plan -o NAME.json
     #[arg(value_name = "LOG")]
     pub log: PathBuf,
     #[command(flatten)]

@@ -9,6 +9,7 @@ use crate::model::reach::warn_of_barred_swings;
 use crate::model::Scenario;
 use crate::planner::{plan, PlanFile, PlanResult, PLAN_FORMAT};
 use crate::problem::handover::warn_of_free_falls;
+use crate::problem::verify::Verification;
 use crate::sim::reference::Reference;
 use crate::solver::{Iteration, Status};
 use serde_json::json;
@@ -156,31 +157,64 @@ pub fn plan_summary(r: &PlanResult) -> serde_json::Value {
             "constraints": r.problem.rows.len(),
             "jacobian_nonzeros": r.solve.jacobian_nonzeros,
         },
-        "verification": {
-            "samples_per_interval": v.samples_per_interval,
-            "max_violation": {
-                "joint_position": v.joint_position.violation,
-                "joint_velocity": v.joint_velocity.violation,
-                "torque": v.torque.violation,
-                "friction": v.friction.violation,
-                "clearance": v.clearance.violation,
-            },
-            "max_closure": {"position": v.closure_position.violation, "angle": v.closure_angle.violation},
-            "where": {
-                "joint_position": v.joint_position, "joint_velocity": v.joint_velocity, "torque": v.torque,
-                "friction": v.friction, "clearance": v.clearance,
-                "closure_position": v.closure_position, "closure_angle": v.closure_angle,
-            },
-            "balance": v.balance.violation,
-            "min_margin": v.min_margin,
-            "cost": v.cost,
-            "duration": v.duration,
-        }
+        "verification": verification_json(v),
     });
     if let Some(w) = &r.warm_start {
         summary["warm_start"] = json!(w);
     }
     summary
+}
+
+/// The dense verifier's findings as the JSON summaries of `plan` and `inspect` give them.
+pub fn verification_json(v: &Verification) -> serde_json::Value {
+    json!({
+        "samples_per_interval": v.samples_per_interval,
+        "max_violation": {
+            "joint_position": v.joint_position.violation,
+            "joint_velocity": v.joint_velocity.violation,
+            "torque": v.torque.violation,
+            "friction": v.friction.violation,
+            "clearance": v.clearance.violation,
+        },
+        "max_closure": {"position": v.closure_position.violation, "angle": v.closure_angle.violation},
+        "where": {
+            "joint_position": v.joint_position, "joint_velocity": v.joint_velocity, "torque": v.torque,
+            "friction": v.friction, "clearance": v.clearance,
+            "closure_position": v.closure_position, "closure_angle": v.closure_angle,
+        },
+        "balance": v.balance.violation,
+        "min_margin": v.min_margin,
+        "cost": v.cost,
+        "duration": v.duration,
+    })
+}
+
+/// The dense verifier's findings, one line per family, as `plan` and `inspect` print them.
+pub fn print_verification(v: &Verification) {
+    println!(
+        "  dense verification ({} samples per interval), largest violation:",
+        v.samples_per_interval
+    );
+    for (name, w, unit) in [
+        ("joint position", &v.joint_position, "rad"),
+        ("joint velocity", &v.joint_velocity, "rad/s"),
+        ("torque", &v.torque, "N m"),
+        ("friction", &v.friction, "N"),
+        ("clearance", &v.clearance, "m"),
+        ("closure position", &v.closure_position, "m"),
+        ("closure angle", &v.closure_angle, "rad"),
+    ] {
+        let at = if w.violation > 0.0 {
+            format!(
+                "  (phase {} interval {} t = {:.3} s, {})",
+                w.phase, w.interval, w.t, w.what
+            )
+        } else {
+            String::new()
+        };
+        println!("    {name:<17} {:>10.2e} {unit}{at}", w.violation);
+    }
+    println!("    min friction margin {:.3}", v.min_margin);
 }
 
 fn print_summary(r: &PlanResult, out: &Path) {
@@ -220,30 +254,7 @@ fn print_summary(r: &PlanResult, out: &Path) {
         r.problem.n_params(),
         r.problem.rows.len(),
     );
-    println!(
-        "  dense verification ({} samples per interval), largest violation:",
-        v.samples_per_interval
-    );
-    for (name, w, unit) in [
-        ("joint position", &v.joint_position, "rad"),
-        ("joint velocity", &v.joint_velocity, "rad/s"),
-        ("torque", &v.torque, "N m"),
-        ("friction", &v.friction, "N"),
-        ("clearance", &v.clearance, "m"),
-        ("closure position", &v.closure_position, "m"),
-        ("closure angle", &v.closure_angle, "rad"),
-    ] {
-        let at = if w.violation > 0.0 {
-            format!(
-                "  (phase {} interval {} t = {:.3} s, {})",
-                w.phase, w.interval, w.t, w.what
-            )
-        } else {
-            String::new()
-        };
-        println!("    {name:<17} {:>10.2e} {unit}{at}", w.violation);
-    }
-    println!("    min friction margin {:.3}", v.min_margin);
+    print_verification(v);
     if !r.solve.violated.is_empty() {
         println!("  still violated: {}", r.solve.violated.join(", "));
     }

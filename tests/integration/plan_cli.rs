@@ -646,3 +646,72 @@ fn validate_warm_starts_a_scenario_from_its_saved_plan_and_checks_warm_starts_fi
         );
     }
 }
+
+/// `inspect` on a plan file rebuilds it and verifies it densely: the cost and the dense
+/// findings are what `plan` reported when it wrote the file. A plan file whose
+/// parameters do not fit its scenario, or JSON that is no plan, exits 2 with one line
+/// naming the file.
+#[test]
+fn inspect_reports_a_plan_file_as_plan_verified_it() {
+    let dir = temp_dir("inspect-plan");
+    let fixture = repo().join("tests/fixtures/balance.toml");
+    let out = dir.join("balance.plan.json");
+    let (code, planned, err) = run(
+        &[
+            "plan",
+            fixture.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+            "-",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "{err}");
+    let planned: serde_json::Value = serde_json::from_str(&planned).unwrap();
+    let (code, inspected, err) = run(&["inspect", out.to_str().unwrap(), "--json", "-"], &dir);
+    assert_eq!(code, 0, "{err}");
+    // The printed report comes first, then the JSON summary.
+    let text_end = inspected
+        .find("\n{")
+        .expect("a JSON summary after the report");
+    let (text, json) = inspected.split_at(text_end + 1);
+    assert!(text.contains("plan of balance"), "{text}");
+    assert!(
+        text.contains("dense verification (201 samples per interval)"),
+        "{text}"
+    );
+    let s: serde_json::Value = serde_json::from_str(json).unwrap();
+    assert_eq!(s["kind"], "plan");
+    assert_eq!(s["scenario"], "balance");
+    assert_eq!(s["status"], "converged");
+    let (c, p) = (
+        s["cost"].as_f64().unwrap(),
+        planned["cost"].as_f64().unwrap(),
+    );
+    assert!((c - p).abs() <= 1e-9 * p.abs().max(1.0), "{c} against {p}");
+    assert_eq!(s["verification"], planned["verification"]);
+    assert_eq!(s["problem"]["parameters"], planned["problem"]["parameters"]);
+
+    let mut pf: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    pf["parameters"].as_array_mut().unwrap().pop();
+    let short = dir.join("short.plan.json");
+    std::fs::write(&short, pf.to_string()).unwrap();
+    let not_a_plan = dir.join("other.json");
+    std::fs::write(&not_a_plan, "{\"hello\": 1}").unwrap();
+    for (path, needle) in [
+        (&short, "parameters"),
+        (&not_a_plan, "not a multicontact plan"),
+    ] {
+        let (code, _, err) = run(&["inspect", path.to_str().unwrap()], &dir);
+        assert_eq!(code, 2, "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+        assert!(err.contains(needle), "{err}");
+    }
+}
