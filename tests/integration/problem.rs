@@ -1787,6 +1787,38 @@ fn committed_plan(name: &str) -> (multicontact::planner::PlanFile, Problem, f64)
     (pf, pb, cost)
 }
 
+/// Every committed plan (README, "The benchmark motions today") is a converged one that
+/// meets the dense criterion, and on each motion with more than one case the costs fall
+/// from case 1 to case 3 (the paper's order, Table IV).
+#[test]
+fn every_committed_plan_converged_and_holds_densely_in_the_papers_cost_order() {
+    let dir = repo().join("validation/plans");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".plan.json"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 8, "{names:?}");
+    let mut costs: std::collections::BTreeMap<String, Vec<(u8, f64)>> = Default::default();
+    for name in &names {
+        let (pf, pb, cost) = committed_plan(name);
+        assert_eq!(pf.status, "converged", "{name}");
+        let v = pb.verify(&pf.parameters, 201);
+        assert_meets_the_dense_criterion(&v);
+        costs
+            .entry(pb.sc.name.clone())
+            .or_default()
+            .push((pb.sc.planner.case, cost));
+    }
+    for (motion, mut by_case) in costs {
+        by_case.sort_by_key(|&(case, _)| case);
+        for pair in by_case.windows(2) {
+            assert!(pair[0].1 > pair[1].1, "{motion}: {by_case:?}");
+        }
+    }
+}
+
 /// Climb in case 2, session 39's plan (warm-started from the case-3 plan across cases,
 /// `ParamMap::carry`, and converged after 304 iterations over three runs): every
 /// inequality holds densely, the closure is within 1e-4, and its cost lies between the
