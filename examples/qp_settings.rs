@@ -191,11 +191,12 @@ fn main() {
         s.solve();
         let sol = &s.solution;
         println!(
-            "{name:55} {:?} in {} iterations, {:.0} ms, objective {:.6e}",
+            "{name:55} {:?} in {} iterations, {:.0} ms, objective {:.6e}, attained {:.1e}",
             sol.status,
             sol.iterations,
             t.elapsed().as_secs_f64() * 1e3,
-            sol.obj_val
+            sol.obj_val,
+            multicontact::solver::qp::attained(&s.info)
         );
     }
     // The objective scaled to a unit gradient: Clarabel's absolute gap tolerance then

@@ -707,6 +707,7 @@ pub fn correction(
         first_status: None,
         retries: 0,
         rung: Rung::Tight,
+        attained: 0.0,
     };
     newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
@@ -797,6 +798,7 @@ mod tests {
             first_status: None,
             retries: 0,
             rung: Rung::Tight,
+            attained: 0.0,
         }
     }
 
@@ -961,6 +963,7 @@ mod tests {
             first_status: None,
             retries: 0,
             rung: Rung::Tight,
+            attained: 0.0,
         };
         let mut all = active_rows(&p, &sol);
         assert_eq!(all, vec![true, false, false]);

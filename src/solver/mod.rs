@@ -558,7 +558,7 @@ fn solve_once<N: Nlp>(
         }
         if trace() {
             eprintln!(
-                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, {solves} solves {:.0} ms, {} ip iterations, {:?}{}",
+                "  qp: {} vars, {} eq, {} ineq rows, {} P nnz; build {:.0} ms, {solves} solves {:.0} ms, {} ip iterations, {:?}{}, attained {:.0e}",
                 qp.n,
                 qp.b_eq.len(),
                 qp.b_in.len(),
@@ -571,7 +571,8 @@ fn solve_once<N: Nlp>(
                     (Some(s), r) => format!(" (retried after {s:?}, {})", r.name()),
                     (None, qp::Rung::Tight) => String::new(),
                     (None, r) => format!(" ({})", r.name()),
-                }
+                },
+                sol.attained
             );
         }
         if !matches!(sol.status, S::Solved | S::AlmostSolved) {

@@ -50,6 +50,9 @@ pub struct QpSolution {
     pub retries: u32,
     /// The settings of the attempt whose result this is.
     pub rung: Rung,
+    /// The tolerance the result meets by Clarabel's own test (see [`attained`]): below
+    /// the asked one when `Solved`, above it when `AlmostSolved`.
+    pub attained: f64,
 }
 
 /// The tolerance of [`Qp::solve`]: the SQP reads its convergence off these multipliers.
@@ -327,6 +330,7 @@ fn solve_with(
                 first_status: None,
                 retries: 0,
                 rung: Rung::Tight,
+                attained: f64::INFINITY,
             };
         }
     };
@@ -341,5 +345,15 @@ fn solve_with(
         first_status: None,
         retries: 0,
         rung: Rung::Tight,
+        attained: attained(&solver.info),
     }
+}
+
+/// The smallest tolerance a result meets by Clarabel's test for `Solved` (the gap,
+/// absolute or relative, and both residuals within it; the KKT ratio aside).
+pub fn attained(info: &clarabel::solver::DefaultInfo<f64>) -> f64 {
+    info.gap_abs
+        .min(info.gap_rel)
+        .max(info.res_primal)
+        .max(info.res_dual)
 }
