@@ -94,17 +94,7 @@ impl WarmStart {
     ) -> crate::error::Result<WarmStart> {
         let file = path.display().to_string();
         let source = crate::trajectory::params::ParamMap::new(planned);
-        if pf.parameters.len() != source.len() {
-            return Err(crate::error::Error::input(
-                &file,
-                "parameters",
-                format!(
-                    "has {} values, but its own scenario and settings have {} parameters",
-                    pf.parameters.len(),
-                    source.len()
-                ),
-            ));
-        }
+        pf.check_parameter_count(&file, source.len())?;
         let parameters = problem
             .map
             .carry(&source, &pf.parameters)
@@ -306,6 +296,22 @@ impl PlanFile {
         let text = std::fs::read_to_string(path)
             .map_err(|e| crate::error::Error::input(&file, "", format!("cannot read file: {e}")))?;
         PlanFile::from_json(&file, &text)
+    }
+
+    /// An error naming `file` unless P has `n` values, the parameter count of the plan's
+    /// own scenario and settings (a hand-edited or foreign file may not).
+    pub fn check_parameter_count(&self, file: &str, n: usize) -> crate::error::Result<()> {
+        if self.parameters.len() == n {
+            return Ok(());
+        }
+        Err(crate::error::Error::input(
+            file,
+            "parameters",
+            format!(
+                "has {} values, but its own scenario and settings have {n} parameters",
+                self.parameters.len()
+            ),
+        ))
     }
 
     /// A plan from its JSON text (`file` names it in errors).

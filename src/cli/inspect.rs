@@ -95,17 +95,7 @@ fn inspect_plan(args: &InspectArgs) -> Result<i32, Error> {
     let file = args.log.display().to_string();
     let (pf, sc) = load_plan(&args.log)?;
     let problem = Problem::new(sc)?;
-    if pf.parameters.len() != problem.n_params() {
-        return Err(Error::input(
-            &file,
-            "parameters",
-            format!(
-                "holds {} numbers, but its scenario's problem has {} parameters",
-                pf.parameters.len(),
-                problem.n_params()
-            ),
-        ));
-    }
+    pf.check_parameter_count(&file, problem.n_params())?;
     let cost = problem
         .evaluate(&problem.variables(&pf.parameters), false)
         .cost;

@@ -1219,17 +1219,21 @@ fn a_deadline_stops_the_solve_without_restoring() {
     assert_at_hs71_optimum(&r);
 }
 
-#[test]
-fn a_qp_past_its_deadline_stops_without_a_retry() {
-    // min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5
-    let qp = Qp {
+/// min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5: x = (0.75, −0.25).
+fn small_qp() -> Qp {
+    Qp {
         n: 2,
         p: vec![(0, 0, 1.0), (1, 1, 1.0)],
         q: vec![-1.0, 0.0],
         ineq: vec![(0, 0, 1.0), (0, 1, 1.0)],
         b_in: vec![0.5],
         ..Default::default()
-    };
+    }
+}
+
+#[test]
+fn a_qp_past_its_deadline_stops_without_a_retry() {
+    let qp = small_qp();
     let sol = qp.solve_by(1e-9, Some(Instant::now()));
     assert_eq!(sol.status, clarabel::solver::SolverStatus::MaxTime);
     assert_eq!(sol.first_status, None, "a stopped solve is not retried");
@@ -1252,15 +1256,7 @@ fn a_qp_past_its_deadline_stops_without_a_retry() {
 fn qps_start_at_the_settings_that_solved_the_last_one() {
     use clarabel::solver::SolverStatus;
     use qp::{QpSolution, Rung};
-    // min ½‖x‖² − x₀ s.t. x₀ + x₁ ≤ 0.5
-    let qp = Qp {
-        n: 2,
-        p: vec![(0, 0, 1.0), (1, 1, 1.0)],
-        q: vec![-1.0, 0.0],
-        ineq: vec![(0, 0, 1.0), (0, 1, 1.0)],
-        b_in: vec![0.5],
-        ..Default::default()
-    };
+    let qp = small_qp();
     let sol = qp.solve_from(1e-9, None, Rung::Regularised);
     assert_eq!(sol.status, SolverStatus::Solved);
     assert_eq!(
