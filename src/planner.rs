@@ -344,13 +344,27 @@ impl PlanFile {
             .parent()
             .unwrap_or_else(|| std::path::Path::new("."))
             .join(&pf.robot_file);
+        // The stored texts' errors name the files they came from, which may have changed
+        // or gone since: the plan file and its field come first.
+        let robot_name = robot_path.display().to_string();
         let sc = Scenario::from_texts(
             &sc_path,
             &pf.scenario_text,
             &robot_path,
             &pf.robot_text,
             Some(&pf.planner),
-        )?;
+        )
+        .map_err(|e| match e {
+            crate::error::Error::Input(inner) => {
+                let field = if inner.file == robot_name {
+                    "robot_text"
+                } else {
+                    "scenario_text"
+                };
+                crate::error::Error::input(&file, field, inner.to_string())
+            }
+            other => other,
+        })?;
         Ok((pf, sc))
     }
 }

@@ -701,9 +701,23 @@ fn inspect_reports_a_plan_file_as_plan_verified_it() {
     std::fs::write(&short, pf.to_string()).unwrap();
     let not_a_plan = dir.join("other.json");
     std::fs::write(&not_a_plan, "{\"hello\": 1}").unwrap();
+    // A stored text that no longer parses: named by the plan file and its field, not
+    // only by the scenario or robot file it was once read from.
+    let broken = |field: &str, name: &str| {
+        let mut pf: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        pf[field] = serde_json::json!("[[[ not toml");
+        let path = dir.join(name);
+        std::fs::write(&path, pf.to_string()).unwrap();
+        path
+    };
+    let bad_scenario = broken("scenario_text", "bad-scenario.plan.json");
+    let bad_robot = broken("robot_text", "bad-robot.plan.json");
     for (path, needle) in [
         (&short, "parameters"),
         (&not_a_plan, "not a multicontact plan"),
+        (&bad_scenario, "scenario_text"),
+        (&bad_robot, "robot_text"),
     ] {
         let (code, _, err) = run(&["inspect", path.to_str().unwrap()], &dir);
         assert_eq!(code, 2, "{err}");
