@@ -188,6 +188,10 @@ pub struct Settings {
     /// Whether a rejected Newton step on the active set is corrected to second order
     /// on its rows and tried again (see `eqp::correction`).
     pub newton_correction: bool,
+    /// The multiple of the current violation (or of `feasibility_tol`, if larger) to
+    /// which a Newton step on the active set may raise it (see [`NEWTON_BAND`]; 1: no
+    /// increase above the tolerance).
+    pub newton_band: f64,
     /// The scaled violation the final point is projected down to (see `restore`;
     /// not after a deadline): convergence asks `feasibility_tol` of the rows scaled by
     /// their units, which on the walker allows 6e-5 N of friction (scale m g, 590 N),
@@ -220,6 +224,7 @@ impl Default for Settings {
             deadline: None,
             active_set_newton: true,
             newton_correction: true,
+            newton_band: NEWTON_BAND,
             polish_tol: 1e-10,
             restart_after: Some(RESTART_AFTER),
         }
@@ -810,12 +815,11 @@ fn solve_once<N: Nlp>(
                     (0..n).map(|i| (cur.x[i] + de[i]).clamp(lo[i], hi[i])).collect(),
                     false,
                 );
-                // Judged by the filter, and never allowed to trade violation for cost:
-                // accepted on that alone, Newton steps broke rows by 1e-5 for a cost
-                // below the optimum, and `step` cycled there (365 iterations, not
-                // converged, against 297 without them).
+                // Judged by the filter, and allowed to trade violation for cost only
+                // within a band (see [`NEWTON_BAND`]).
                 let holds = |t: &Point| {
-                    violation(nlp, &t.gs) <= violation(nlp, &cur.gs).max(st.feasibility_tol)
+                    violation(nlp, &t.gs)
+                        <= st.newton_band * violation(nlp, &cur.gs).max(st.feasibility_tol)
                 };
                 // Against the decrease the unclipped model predicts for this step, not
                 // the QP's: with the rows' curvature in it, that is the cost's change

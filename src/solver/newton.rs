@@ -11,6 +11,25 @@ pub(super) const NEWTON_REACH_MAX: f64 = 1e3;
 
 pub(super) const NEWTON_REACH_MIN: f64 = 1.5;
 
+/// How far a Newton step on the active set may raise the violation: to this multiple of
+/// the current violation or of the feasibility tolerance, whichever is larger (the
+/// filter judges it as well).
+///
+/// With no increase allowed above the tolerance, most were refused late in a solve: the
+/// rows' curvature breaks them by `½ κ ‖d‖²` along a step, and a Newton step 1.5× the
+/// QP's (the reach it falls to once refused) broke the acceleration-continuity rows by
+/// 4-8e-7 (scaled) on cold `step`, against a tolerance of 1e-7 and a violation of up to
+/// 1e-6 at the iterates; 67 of 91 were refused, and the QP's steps, on a model 30× too
+/// stiff along them, crawled. The next step's QP takes such a violation back out, as it
+/// does the QP's own steps'. Cold, at session 43's code: `step` 162 iterations without
+/// the band, 116 with a band of 3 or of 10 (the same path), 149 with 100, and 183 with
+/// the band on the tolerance alone (`max(violation, 10 tol)`, which allows nothing from
+/// an iterate at 1e-6); walk case 3, 319 without, 259 with 10 (the same cost,
+/// 2 603.92). With no limit at all, Newton steps broke rows by 1e-5 for a cost below
+/// the optimum, and `step` cycled there (365 iterations, not converged, against 297
+/// without Newton steps, session 19).
+pub const NEWTON_BAND: f64 = 10.0;
+
 /// The decrease `−(gᵀd + ½ dᵀHd)` that the model with curvature `h` (upper-triangular
 /// entries, over the QP's variables) predicts for the step `d` of the NLP's variables.
 pub(super) fn newton_decrease(grad: &[f64], h: &[(usize, usize, f64)], d: &[f64]) -> f64 {
@@ -93,7 +112,9 @@ pub(super) fn newton_correction<N: Nlp>(
     // A correction longer than the step it corrects has left the region where the
     // rows' curvature made it: late on `step` such corrections (4× the step, in cheap
     // directions of the curvature's metric) raised the violation 2e-6 → 6e-5 (and taken
-    // least-norm in the region's metric instead, to 0.6).
+    // least-norm in the region's metric instead, to 0.6). Taken at any length on cold
+    // `step` (session 43), 67 of the 83 evaluated were refused (the violation rising to
+    // as much as 60) and the path was the same.
     let p = &p[..n];
     if scaled_step(nlp, p) > scaled_step(nlp, &de) {
         if trace() {

@@ -1099,6 +1099,52 @@ fn a_newton_step_that_breaks_a_curved_row_is_corrected_and_taken() {
     );
 }
 
+#[test]
+fn a_newton_step_that_breaks_a_row_within_the_band_is_taken() {
+    let solve_with = |newton_band: f64| {
+        let st = Settings {
+            max_iterations: 100,
+            curvature_window: Some(0),
+            initial_radius: 5.0,
+            active_set_newton: true,
+            newton_correction: false,
+            newton_band,
+            ..Default::default()
+        };
+        // As in the test above with a tenth of the row's curvature: the first Newton
+        // step (2.2e-3 long) breaks the row by 2.4e-7, over twice the tolerance.
+        let p = TiltedSaddle::Inequality { c: 0.05 };
+        let r = solve(&p, &[1.000_000_2, 1.998], &st, |_| true);
+        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
+        assert!(off < 3e-6, "band {newton_band}: {:?}", r.x);
+        assert!(r.history.len() >= 2);
+        r.history
+    };
+    let tol = Settings::default().feasibility_tol;
+    let (banded, strict) = (solve_with(NEWTON_BAND), solve_with(1.0));
+    // In the band the Newton step is taken, and the violation it leaves is within it.
+    assert!(
+        banded[0].violation > tol && banded[0].violation <= NEWTON_BAND * tol,
+        "violation {:.2e} after the first step",
+        banded[0].violation
+    );
+    // Refused without it, the QP's step on the stiffer clipped model is taken instead,
+    // and it falls short: the next step has further to go.
+    assert!(
+        banded[0].step > 1.4 * strict[0].step,
+        "first steps {:.2e} against {:.2e}",
+        banded[0].step,
+        strict[0].step
+    );
+    assert!(
+        banded[1].step < 0.5 * strict[1].step,
+        "second steps {:.2e} against {:.2e}",
+        banded[1].step,
+        strict[1].step
+    );
+}
+
 /// min Σ (xᵢ − 2)² with −10 ≤ x ≤ 10 (x₂, x₃ ≤ 1), x₀ + x₁ ≤ 1.5 and `far` rows that
 /// never come near binding: the optimum is (0.75, 0.75, 1, 1), on two upper bounds and
 /// one row that start 1 and 1.5 from binding, beyond the step QPs' screen.
