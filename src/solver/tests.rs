@@ -995,27 +995,13 @@ impl Nlp for TiltedSaddle {
 
 #[test]
 fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
-    let solve_with = |augment_curvature: bool| {
-        let st = Settings {
-            max_iterations: 100,
-            curvature_window: Some(0),
-            initial_radius: 5.0,
-            augment_curvature,
+    let solve_with = |augment: bool| {
+        let r = solve_saddle(TiltedSaddle::Equality, &[1.0, 0.0], |st| {
+            st.augment_curvature = augment;
             // The augmentation alone (the Newton step on the active set would take the
             // clipped model's place).
-            active_set_newton: false,
-            ..Default::default()
-        };
-        let r = solve(&TiltedSaddle::Equality, &[1.0, 0.0], &st, |_| true);
-        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
-        // Stationarity 1e-6 relative to 1 + |f| = 4 lets y be off by 2e-6.
-        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
-        assert!(
-            off < 3e-6,
-            "{augment_curvature}: {:?} after {}",
-            r.x,
-            r.iterations
-        );
+            st.active_set_newton = false;
+        });
         r.iterations
     };
     let (augmented, clipped) = (solve_with(true), solve_with(false));
@@ -1028,31 +1014,31 @@ fn negative_curvature_along_a_held_row_does_not_stiffen_its_null_space() {
     );
 }
 
+/// `p` solved from `x0` on the computed curvature from the first step, with Newton steps
+/// on the active set and `settings` applied: that it converged to (1, 2), the minimum of
+/// every [`TiltedSaddle`] (stationarity 1e-6 relative to 1 + |f| = 4 lets y be off by
+/// 2e-6).
+fn solve_saddle(p: TiltedSaddle, x0: &[f64], settings: impl FnOnce(&mut Settings)) -> SolveResult {
+    let mut st = Settings {
+        max_iterations: 100,
+        curvature_window: Some(0),
+        initial_radius: 5.0,
+        active_set_newton: true,
+        ..Default::default()
+    };
+    settings(&mut st);
+    let r = solve(&p, x0, &st, |_| true);
+    assert_eq!(r.status, Status::Converged, "{:?}", r.x);
+    let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
+    assert!(off < 3e-6, "{:?} after {}", r.x, r.iterations);
+    r
+}
+
 #[test]
 fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
-    let solve_with = |active_set_newton: bool| {
-        let st = Settings {
-            max_iterations: 100,
-            curvature_window: Some(0),
-            initial_radius: 5.0,
-            active_set_newton,
-            ..Default::default()
-        };
-        let r = solve(
-            &TiltedSaddle::Inequality { c: 0.0 },
-            &[1.0, 0.0],
-            &st,
-            |_| true,
-        );
-        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
-        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
-        assert!(
-            off < 3e-6,
-            "{active_set_newton}: {:?} after {}",
-            r.x,
-            r.iterations
-        );
-        r.iterations
+    let solve_with = |newton: bool| {
+        let p = TiltedSaddle::Inequality { c: 0.0 };
+        solve_saddle(p, &[1.0, 0.0], |st| st.active_set_newton = newton).iterations
     };
     let (newton, clipped) = (solve_with(true), solve_with(false));
     assert!(newton <= 3, "{newton} iterations with the Newton step");
@@ -1061,28 +1047,14 @@ fn the_newton_step_on_the_active_set_uses_the_unclipped_curvature() {
 
 #[test]
 fn a_newton_step_that_breaks_a_curved_row_is_corrected_and_taken() {
-    let solve_with = |newton_correction: bool| {
-        let st = Settings {
-            max_iterations: 100,
-            curvature_window: Some(0),
-            initial_radius: 5.0,
-            active_set_newton: true,
-            newton_correction,
-            ..Default::default()
-        };
-        // On the row, 0.002 short of the minimum along it: the Newton step along the
-        // row's tangent breaks it by c · 0.002² · 2 (the first step's multiplier is
-        // still 0, so it overshoots twofold), far above the tolerance of 1e-7.
+    // On the row, 0.002 short of the minimum along it: the Newton step along the row's
+    // tangent breaks it by c · 0.002² · 2 (the first step's multiplier is still 0, so it
+    // overshoots twofold), far above the tolerance of 1e-7 (and its band).
+    let solve_with = |correction: bool| {
         let p = TiltedSaddle::Inequality { c: 0.5 };
-        let r = solve(&p, &[1.000_002, 1.998], &st, |_| true);
-        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
-        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
-        assert!(
-            off < 3e-6,
-            "{newton_correction}: {:?} after {}",
-            r.x,
-            r.iterations
-        );
+        let r = solve_saddle(p, &[1.000_002, 1.998], |st| {
+            st.newton_correction = correction
+        });
         r.history.iter().map(|h| h.violation).fold(0.0, f64::max)
     };
     // Corrected, every Newton step is taken and every iterate stays on the row;
@@ -1101,23 +1073,14 @@ fn a_newton_step_that_breaks_a_curved_row_is_corrected_and_taken() {
 
 #[test]
 fn a_newton_step_that_breaks_a_row_within_the_band_is_taken() {
-    let solve_with = |newton_band: f64| {
-        let st = Settings {
-            max_iterations: 100,
-            curvature_window: Some(0),
-            initial_radius: 5.0,
-            active_set_newton: true,
-            newton_correction: false,
-            newton_band,
-            ..Default::default()
-        };
-        // As in the test above with a tenth of the row's curvature: the first Newton
-        // step (2.2e-3 long) breaks the row by 2.4e-7, over twice the tolerance.
+    // As in the test above with a tenth of the row's curvature: the first Newton step
+    // (2.2e-3 long) breaks the row by 2.4e-7, over twice the tolerance.
+    let solve_with = |band: f64| {
         let p = TiltedSaddle::Inequality { c: 0.05 };
-        let r = solve(&p, &[1.000_000_2, 1.998], &st, |_| true);
-        assert_eq!(r.status, Status::Converged, "{:?}", r.x);
-        let off = (r.x[0] - 1.0).abs().max((r.x[1] - 2.0).abs());
-        assert!(off < 3e-6, "band {newton_band}: {:?}", r.x);
+        let r = solve_saddle(p, &[1.000_000_2, 1.998], |st| {
+            st.newton_correction = false;
+            st.newton_band = band;
+        });
         assert!(r.history.len() >= 2);
         r.history
     };
