@@ -1839,7 +1839,8 @@ fn climbs_case_two_plan_holds_densely_and_costs_between_cases_three_and_one() {
 /// cartwheel_near in cases 3 and 2 under `closure_anchor = "boundary"`: case 3 cold with
 /// the paper's centre rows stalled on the touchdown interval's closure rows (scaled
 /// violation 2e-6) and converged warm from there with the boundary rows (session 41);
-/// case 2 converged cold in one run with them (session 42). Both meet the dense
+/// case 2 converged cold in one run with them (session 43's plan, 15 971.82, after
+/// session 42's, 15 971.88). Both meet the dense
 /// criterion, and with case 1's plan the costs are in the paper's order (Table IV).
 #[test]
 fn cartwheel_near_converges_in_cases_three_and_two_in_the_papers_cost_order() {
