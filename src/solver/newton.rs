@@ -24,8 +24,9 @@ pub(super) const NEWTON_REACH_MIN: f64 = 1.5;
 /// does the QP's own steps'. Cold, at session 43's code: `step` 162 iterations without
 /// the band, 116 with a band of 3 or of 10 (the same path), 149 with 100, and 183 with
 /// the band on the tolerance alone (`max(violation, 10 tol)`, which allows nothing from
-/// an iterate at 1e-6); walk case 3, 319 without, 259 with 10 (the same cost,
-/// 2 603.92). With no limit at all, Newton steps broke rows by 1e-5 for a cost below
+/// an iterate at 1e-6); with 10, walk's cases 3 / 2 / 1 319 → 259, 441 → 284 and
+/// 540 → 601, cartwheel_near's 3 / 2 719 → 427 and 529 → 477, at the same costs
+/// (docs/benchmarks.md, session 43). With no limit at all, Newton steps broke rows by 1e-5 for a cost below
 /// the optimum, and `step` cycled there (365 iterations, not converged, against 297
 /// without Newton steps, session 19).
 pub const NEWTON_BAND: f64 = 10.0;
