@@ -16,19 +16,16 @@ pub(super) const NEWTON_REACH_MIN: f64 = 1.5;
 /// filter judges it as well).
 ///
 /// With no increase allowed above the tolerance, most were refused late in a solve: the
-/// rows' curvature breaks them by `½ κ ‖d‖²` along a step, and a Newton step 1.5× the
-/// QP's (the reach it falls to once refused) broke the acceleration-continuity rows by
-/// 4-8e-7 (scaled) on cold `step`, against a tolerance of 1e-7 and a violation of up to
-/// 1e-6 at the iterates; 67 of 91 were refused, and the QP's steps, on a model 30× too
-/// stiff along them, crawled. The next step's QP takes such a violation back out, as it
-/// does the QP's own steps'. Cold, at session 43's code: `step` 162 iterations without
-/// the band, 116 with a band of 3 or of 10 (the same path), 149 with 100, and 183 with
-/// the band on the tolerance alone (`max(violation, 10 tol)`, which allows nothing from
-/// an iterate at 1e-6); with 10, walk's cases 3 / 2 / 1 319 → 259, 441 → 284 and
-/// 540 → 601, cartwheel_near's 3 / 2 719 → 427 and 529 → 477, at the same costs
-/// (docs/benchmarks.md, session 43). With no limit at all, Newton steps broke rows by 1e-5 for a cost below
-/// the optimum, and `step` cycled there (365 iterations, not converged, against 297
-/// without Newton steps, session 19).
+/// rows' curvature breaks them by `½ κ ‖d‖²` along a step, and on cold `step` a Newton
+/// step 1.5× the QP's (the reach it falls to once refused) broke the
+/// acceleration-continuity rows by 4-8e-7 (scaled) against a tolerance of 1e-7; 67 of 91
+/// were refused, and the QP's steps, on a model 30× too stiff along them, crawled. The
+/// next step's QP takes such a violation back out, as it does the QP's own steps'. With
+/// the band cold runs took 17 % fewer iterations at the same costs (`step` 162 → 116,
+/// cartwheel_near case 3 719 → 427; walk case 1 540 → 601); a band on the tolerance
+/// alone, `max(violation, 10 tol)`, allowed nothing from iterates at 1e-6 and took 183
+/// on `step` (docs/benchmarks.md, session 43). With no limit at all, Newton steps broke
+/// rows by 1e-5 for a cost below the optimum, and `step` cycled there (session 19).
 pub const NEWTON_BAND: f64 = 10.0;
 
 /// The decrease `−(gᵀd + ½ dᵀHd)` that the model with curvature `h` (upper-triangular
