@@ -22,7 +22,6 @@
 use super::bfgs::BlockBfgs;
 use super::eqp::equilibrated_ldl;
 use super::subproblem::push_blocks;
-use clarabel::algebra::CscMatrix;
 use std::ops::Range;
 
 /// What makes the sum of the whole blocks definite.
@@ -58,7 +57,7 @@ pub(super) fn floor_negative_pivots(
     push_blocks(&mut upper, blocks, n, false);
     let (r, (c, v)): (Vec<usize>, (Vec<usize>, Vec<f64>)) =
         upper.into_iter().map(|(i, j, x)| (i, (j, x))).unzip();
-    let Ok((e, ldl)) = equilibrated_ldl(&CscMatrix::new_from_triplets(n, n, r, c, v)) else {
+    let Ok((e, ldl)) = equilibrated_ldl(&super::csc::from_triplets(n, n, &r, &c, &v)) else {
         return fallback(blocks);
     };
     if ldl.D.iter().any(|d| !d.is_finite()) || ldl.L.nzval.iter().any(|l| !l.is_finite()) {

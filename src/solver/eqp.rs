@@ -27,7 +27,7 @@
 //! the Newton step had broken too. The repair now falls back to the first row the step
 //! breaks (see [`active_set_step`]).
 
-use super::qp::{Qp, QpSolution, Rung};
+use super::qp::{Qp, QpSolution};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -40,16 +40,24 @@ type Entry = (usize, usize, f64);
 /// augmentation in [`newton_step`].
 const ROW_REGULARISATION: f64 = 1e-12;
 
-/// The shifts of the curvature tried in turn, in the trust region's metric (a shift δ
-/// adds δ/sᵢ² to variable i's curvature, sᵢ its scale: what a binding region's
-/// multiplier δ would add). The scaled cost is of order 1.
-const SHIFTS: &[f64] = &[0.0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0];
+/// The shifts of the curvature that may be taken, in the trust region's metric (a shift
+/// δ adds δ/sᵢ² to variable i's curvature, sᵢ its scale: what a binding region's
+/// multiplier δ would add; the scaled cost is of order 1): 0, then half-decades from
+/// 1e-8 to 1. The step takes the least that works (see [`least_shift`]). Half-decades:
+/// decades overshoot by up to tenfold, and every direction whose curvature is below the
+/// shift is damped by it (climb's active null space curved down by 1.03e-4 along a
+/// phase duration, session 37's probe, and 1e-3 was taken where 3.2e-4 lifts it).
+fn shift_rung(k: usize) -> f64 {
+    const DECADES: [f64; 9] = [1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0];
+    if k % 2 == 0 {
+        DECADES[k / 2]
+    } else {
+        (DECADES[k / 2] * DECADES[k / 2 + 1]).sqrt()
+    }
+}
 
-/// Log-scale bisections of the shift between the ladder's rung that worked and the one
-/// below: one leaves it within 10^½ ≈ 3.2× of the smallest that works there. (Two, on
-/// climb's 40 warm iterations, ended at 3 344.3630 against one's 3 344.3578 and the
-/// plain ladder's 3 344.3635: within what one run's path differs from another's.)
-const SHIFT_BISECTIONS: usize = 1;
+/// The number of nonzero shifts, [`shift_rung`]`(0..SHIFT_RUNGS)`.
+const SHIFT_RUNGS: usize = 17;
 
 /// The augmentation's weight ρ (rows scaled to their units, the cost to about 1; see
 /// [`newton_step`]).
@@ -81,16 +89,18 @@ const AT_BOUND: f64 = 1e-9;
 /// The minimiser of `½ xᵀHx + qᵀx` (H's upper-triangular entries `h`, q the QP's) on
 /// the QP's equality rows and `active` inequality rows held as equalities, with the
 /// smallest shift of H that makes it definite on their null space; refused when none
-/// does or the solve is inaccurate (see [`Refused`]). A variable in an active row of its
-/// own (a bound, the region, a slack's sign) stays at the QP's value; so does every
-/// slack.
+/// does or the solve is inaccurate (see [`Refused`]), searched from the shift `hint`
+/// (see [`least_shift`]). A variable in an active row of its own (a bound, the region, a
+/// slack's sign) stays at the QP's value; so does every slack.
 pub fn newton_step(
     qp: &Qp,
     h: &[Entry],
     sol: &QpSolution,
     active: &[bool],
     metric: &[f64],
+    hint: f64,
 ) -> Result<Newton, Refused> {
+    let started = std::time::Instant::now();
     let nv = qp.n;
     let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
     let mut origins: Vec<Origin> = Vec::new();
@@ -184,14 +194,13 @@ pub fn newton_step(
     // makes its rows' pivots 1e8, against which a dependent row's −δ cancelled to an
     // exact zero on `step`. (That was before the equilibration in `solve_kkt`; the
     // measured runs had both.)
-    for (r, (a, b, _)) in reduced.iter().enumerate() {
+    add_rows_rhs(&reduced, nf, &mut rhs);
+    for (r, (a, _, _)) in reduced.iter().enumerate() {
         let row = nf + r;
-        rhs[row] = *b;
         for (x, &(c, v)) in a.iter().enumerate() {
             ki.push(c);
             kj.push(row);
             kv.push(v);
-            rhs[c] += AUGMENTATION * v * b;
             for &(c2, v2) in &a[x..] {
                 ki.push(c.min(c2));
                 kj.push(c.max(c2));
@@ -202,7 +211,7 @@ pub fn newton_step(
         kj.push(row);
         kv.push(-ROW_REGULARISATION);
     }
-    // The smallest shift of the variables' diagonal that makes the inertia right
+    // The least shift of the variables' diagonal that makes the inertia right
     // (IPOPT's inertia correction): negative curvature left on the null space is
     // lifted, and every other direction keeps its curvature but for the shift.
     // Assembled once (sorting the triplets is most of it: up to 1e6 with the
@@ -214,91 +223,198 @@ pub fn newton_step(
         kv.push(0.0);
     }
     let norms: Vec<f64> = reduced.iter().map(|r| r.2).collect();
-    let unshifted = CscMatrix::new_from_triplets(size, size, ki, kj, kv);
-    let diagonal: Vec<usize> = (0..nf)
-        .map(|k| {
-            (unshifted.colptr[k]..unshifted.colptr[k + 1])
-                .find(|&p| unshifted.rowval[p] == k)
-                .expect("every free variable's diagonal is stored")
-        })
-        .collect();
+    let unshifted = super::csc::from_triplets(size, size, &ki, &kj, &kv);
     if std::env::var_os("MULTICONTACT_PROBE").is_some() {
         let scale: Vec<f64> = free.iter().map(|&c| metric[c].powf(-0.5)).collect();
         let q: Vec<f64> = (0..nf).map(|k| rhs[k]).collect();
         probe_null_space(&unshifted, nf, &q, &scale, &free);
     }
-    let solve_at = |shift: f64| {
-        let mut k = unshifted.clone();
-        for (&p, &c) in diagonal.iter().zip(&free) {
-            k.nzval[p] += shift * metric[c];
-        }
-        solve_kkt(&k, &rhs, nf, &norms).map(|y| {
-            let mut x = sol.x.clone();
-            for (k, &c) in free.iter().enumerate() {
-                x[c] = y[k];
+    let weights: Vec<f64> = free.iter().map(|&c| metric[c]).collect();
+    let assembled = started.elapsed();
+    let mut kkt = ShiftedKkt::new(unshifted, nf, weights, norms)?;
+    let symbolic = started.elapsed();
+    let mut described = false;
+    let mut probes = Vec::new();
+    let found = least_shift(rung_of(hint), |shift| {
+        let solved = kkt.factor(shift).and_then(|()| kkt.solve(&rhs));
+        probes.push(format!(
+            "{shift:.1e} {}",
+            match &solved {
+                Ok(_) => "ok",
+                Err(Refused::Inertia { .. }) => "inertia",
+                Err(Refused::Residual { .. }) => "inaccurate",
+                Err(Refused::Factorisation(_)) => "singular",
             }
-            Newton { x, shift }
-        })
-    };
-    let mut refused = None;
-    let mut inaccurate = 0;
-    for (i, &shift) in SHIFTS.iter().enumerate() {
-        match solve_at(shift) {
-            Ok(step) => {
-                // The ladder's decades overshoot by up to tenfold, and every direction
-                // whose curvature is below the shift is damped by it: climb's active
-                // null space curved down by 1.03e-4 along a phase duration (session 37's
-                // probe), so 1e-3 was taken where 3.2e-4 lifts it. Bisected in log
-                // scale towards the rung below, unless that was 0 (then this is 1e-8).
-                let below = if i > 0 { SHIFTS[i - 1] } else { 0.0 };
-                let (mut lo, mut hi, mut best) = (below, shift, step);
-                if below > 0.0 {
-                    for _ in 0..SHIFT_BISECTIONS {
-                        let mid = (lo * hi).sqrt();
-                        match solve_at(mid) {
-                            Ok(finer) => (hi, best) = (mid, finer),
-                            Err(_) => lo = mid,
-                        }
-                    }
-                }
-                return Ok(best);
-            }
-            // A zero pivot is a singular matrix: the curvature on the null space is
-            // zero somewhere, and a larger shift lifts it too. An inaccurate solve
-            // twice running is not the curvature's doing: on walk every shift then
-            // failed alike (rows left 3e-4 off), ten factorisations per iteration.
-            Err(why) => {
-                if let (
-                    Refused::Inertia {
-                        positive,
-                        free,
-                        rows,
-                    },
-                    true,
-                ) = (&why, super::trace())
-                {
+        ));
+        solved
+            .inspect_err(|why| match why {
+                Refused::Inertia {
+                    positive,
+                    free,
+                    rows,
+                } if super::trace() => {
                     // How many directions of the active rows' null space (or dependent
                     // rows) the curvature leaves non-positive at this shift.
                     eprintln!(
                         "  kkt inertia at shift {shift:.0e}: {positive} positive pivots for {free} variables and {rows} rows"
                     );
                 }
-                if let Refused::Residual { row, .. } = why {
-                    if inaccurate == 0 && super::trace() {
-                        describe_row(qp, sol, &reduced, &origins, row);
-                    }
-                    inaccurate += 1;
-                    if inaccurate == 2 {
-                        return Err(why);
-                    }
-                } else {
-                    inaccurate = 0;
+                Refused::Residual { row, .. } if !described && super::trace() => {
+                    described = true;
+                    describe_row(qp, sol, &reduced, &origins, *row);
                 }
-                refused = Some(why);
-            }
+                _ => {}
+            })
+    });
+    if super::trace() {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        eprintln!(
+            "  kkt: {} variables and {} rows, assembled in {:.0} ms, ordered in {:.0} ms, {} factorisations in {:.0} ms: {}",
+            nf,
+            kkt.unshifted.n - nf,
+            ms(assembled),
+            ms(symbolic - assembled),
+            probes.len(),
+            ms(started.elapsed() - symbolic),
+            probes.join(", ")
+        );
+    }
+    let (shift, y) = found?;
+    let mut x = sol.x.clone();
+    for (k, &c) in free.iter().enumerate() {
+        x[c] = y[k];
+    }
+    Ok(Newton {
+        x,
+        shift,
+        system: System {
+            kkt,
+            n: nv,
+            free,
+            reduced,
+            origins,
+        },
+    })
+}
+
+/// Each reduced row's constant on its row of the right-hand side, and the
+/// augmentation's `ρ Aᵀ b` on the variables' (see [`newton_step`]).
+fn add_rows_rhs(reduced: &[UnitRow], nf: usize, rhs: &mut [f64]) {
+    for (r, (a, b, _)) in reduced.iter().enumerate() {
+        rhs[nf + r] = *b;
+        for &(c, v) in a {
+            rhs[c] += AUGMENTATION * v * b;
         }
     }
-    Err(refused.expect("at least one shift"))
+}
+
+/// How [`least_shift`]'s probe at one shift ended.
+enum Probe<T> {
+    Works(T),
+    Fails,
+    /// Inaccurate twice running: not the curvature's doing (on walk every shift then
+    /// failed alike, rows left 3e-4 off, ten factorisations per iteration).
+    Abort(Refused),
+}
+
+/// The least shift at which `solve` succeeds, 0 or a [`shift_rung`], with its result,
+/// searched from `hint` (the rung that worked last; `None`: from the bottom).
+///
+/// The shift is monotone: a larger one lifts the curvature further. So the search
+/// gallops from the hint (down when it works, up when it fails: 1, 2, 4… rungs) and then
+/// bisects the bracket, and finds what trying every rung from the bottom would. Why:
+/// the ladder from 0 up, a decade at a time and bisected once, cost 7-9 factorisations
+/// at the 3.2e-4 that cartwheel_near case 3 needed for its first 90 iterations (3 856
+/// failed factorisations in its 165 Newton steps); from the hint it costs three
+/// (0, the hint, the rung below). 0 is tried first: late in a solve it is what works.
+fn least_shift<T>(
+    hint: Option<usize>,
+    mut solve: impl FnMut(f64) -> Result<T, Refused>,
+) -> Result<(f64, T), Refused> {
+    let mut refused = None;
+    let mut inaccurate = 0;
+    let mut probe = |shift: f64| match solve(shift) {
+        Ok(t) => {
+            inaccurate = 0;
+            Probe::Works(t)
+        }
+        Err(why) => {
+            if matches!(why, Refused::Residual { .. }) {
+                inaccurate += 1;
+                if inaccurate == 2 {
+                    return Probe::Abort(why);
+                }
+            } else {
+                inaccurate = 0;
+            }
+            refused = Some(why);
+            Probe::Fails
+        }
+    };
+    let mut best = match probe(0.0) {
+        Probe::Works(t) => return Ok((0.0, t)),
+        Probe::Fails => None,
+        Probe::Abort(why) => return Err(why),
+    };
+    // Every rung below `lo` fails; `hi` works (SHIFT_RUNGS: none known to).
+    let (mut lo, mut hi) = (0, SHIFT_RUNGS);
+    let mut tried =
+        |k: usize, lo: &mut usize, hi: &mut usize, best: &mut Option<T>| match probe(shift_rung(k))
+        {
+            Probe::Works(t) => {
+                *hi = k;
+                *best = Some(t);
+                Ok(true)
+            }
+            Probe::Fails => {
+                *lo = k + 1;
+                Ok(false)
+            }
+            Probe::Abort(why) => Err(why),
+        };
+    let start = hint.unwrap_or(0).min(SHIFT_RUNGS - 1);
+    let outcome = (|| {
+        let mut reach = 1;
+        if tried(start, &mut lo, &mut hi, &mut best)? {
+            while lo < hi {
+                let k = hi.saturating_sub(reach).max(lo);
+                if !tried(k, &mut lo, &mut hi, &mut best)? {
+                    break;
+                }
+                reach *= 2;
+            }
+        } else {
+            while lo < SHIFT_RUNGS {
+                if tried(
+                    (start + reach).min(SHIFT_RUNGS - 1),
+                    &mut lo,
+                    &mut hi,
+                    &mut best,
+                )? {
+                    break;
+                }
+                reach *= 2;
+            }
+        }
+        while lo < hi && hi < SHIFT_RUNGS {
+            tried((lo + hi) / 2, &mut lo, &mut hi, &mut best)?;
+        }
+        Ok(())
+    })();
+    match (best, outcome) {
+        (Some(t), _) => Ok((shift_rung(hi), t)),
+        (None, Err(why)) => Err(why),
+        (None, Ok(())) => Err(refused.expect("a rung was tried")),
+    }
+}
+
+/// The rung of a shift [`least_shift`] returned (`None` for 0).
+fn rung_of(shift: f64) -> Option<usize> {
+    (shift > 0.0).then(|| {
+        (0..SHIFT_RUNGS)
+            .find(|&k| shift_rung(k) >= shift * (1.0 - 1e-9))
+            .unwrap_or(SHIFT_RUNGS - 1)
+    })
 }
 
 /// Diagnostic (`MULTICONTACT_PROBE`): the smallest eigenvalues of the curvature on the
@@ -366,101 +482,181 @@ fn probe_null_space(
     }
 }
 
-/// The solution of `K y = rhs` for a KKT matrix over `nf` variables, when its inertia
-/// is right and the solve accurate: the variables' residual within [`RESIDUAL`] of
-/// their right-hand side, and every row's within [`ROW_RESIDUAL`] in the QP's own
-/// scaling (the unit rows' residuals times their `norms`).
-fn solve_kkt(
-    k: &CscMatrix<f64>,
-    rhs: &[f64],
+/// A Newton step's KKT matrix over `nf` free variables, factorised at one shift of
+/// their diagonal at a time ([`least_shift`]): the symbolic factorisation (AMD ordering,
+/// elimination tree), which depends only on where the entries are, is made once, and
+/// each shift refactorises the values.
+struct ShiftedKkt {
+    unshifted: CscMatrix<f64>,
+    /// Where each free variable's diagonal is stored in `unshifted`, and its weight in
+    /// the region's metric.
+    diagonal: Vec<(usize, f64)>,
     nf: usize,
-    norms: &[f64],
-) -> Result<Vec<f64>, Refused> {
-    // Factorised equilibrated (D K D has the inertia of K): QDLDL pivots in a fixed
-    // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the diagonal) it
-    // counted 601 positive pivots where a dense eigendecomposition found the 611 of a
-    // definite null space.
-    let (d, mut ldl) = equilibrated_ldl(k).map_err(Refused::Factorisation)?;
-    // Positive definite on the rows' null space, with the rows independent: as many
-    // positive pivots as free variables, and every pivot nonzero.
-    if ldl.D.iter().any(|d| *d == 0.0 || !d.is_finite()) {
-        return Err(Refused::Factorisation("a non-finite pivot".into()));
-    }
-    if ldl.positive_inertia() != nf {
-        return Err(Refused::Inertia {
-            positive: ldl.positive_inertia(),
-            free: nf,
-            rows: k.n - nf,
-        });
-    }
-    let mut solve = |r: &[f64]| -> Vec<f64> {
-        let mut z: Vec<f64> = r.iter().zip(&d).map(|(a, b)| a * b).collect();
-        ldl.solve(&mut z);
-        z.iter().zip(&d).map(|(a, b)| a * b).collect()
-    };
-    // The residual of the system without the rows' regularisation: refined against it,
-    // the rows hold to round-off rather than to δ·y, which on a unit-scaled stiff row
-    // (multipliers 1e4-1e6 there) broke `step`'s acceleration continuity by 4e-3.
-    let residual = |y: &[f64]| -> Vec<f64> {
-        let ky = symmetric_product(k, y);
-        (0..y.len())
-            .map(|i| {
-                let unregularised = if i >= nf {
-                    ROW_REGULARISATION * y[i]
-                } else {
-                    0.0
-                };
-                rhs[i] - ky[i] - unregularised
+    /// The unit rows' norms (see [`UnitRow`]).
+    norms: Vec<f64>,
+    ldl: QDLDLFactorisation<f64>,
+    /// The matrix last factorised, its equilibration, and its shift when that
+    /// factorisation succeeded.
+    k: CscMatrix<f64>,
+    d: Vec<f64>,
+    at: Option<f64>,
+}
+
+impl ShiftedKkt {
+    fn new(
+        unshifted: CscMatrix<f64>,
+        nf: usize,
+        weights: Vec<f64>,
+        norms: Vec<f64>,
+    ) -> Result<Self, Refused> {
+        let diagonal = (0..nf)
+            .zip(weights)
+            .map(|(k, w)| {
+                let p = (unshifted.colptr[k]..unshifted.colptr[k + 1])
+                    .find(|&p| unshifted.rowval[p] == k)
+                    .expect("every free variable's diagonal is stored");
+                (p, w)
             })
-            .collect()
-    };
-    // Measured apart: the variables' right-hand side carries the curvature of the fixed
-    // variables (up to 7e8 × their step on `step`), and a residual relative to that
-    // broke linear equality rows by 2e-5, 200× the feasibility tolerance.
-    let big = rhs[..nf].iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    let largest = |r: &[f64]| r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    // The worst row's residual in the QP's scaling, and which row it is.
-    let worst_row = |r: &[f64]| {
-        r[nf..]
-            .iter()
-            .zip(norms)
-            .map(|(v, n)| (v * n).abs())
-            .enumerate()
-            .fold((0, 0.0f64), |a, (i, v)| if v > a.1 { (i, v) } else { a })
-    };
-    let misfit = |r: &[f64]| (largest(r) / (RESIDUAL * big)).max(worst_row(r).1 / ROW_RESIDUAL);
-    let mut y = solve(rhs);
-    let mut r = residual(&y);
-    for _ in 0..REFINEMENTS {
-        if misfit(&r) <= 1.0 {
-            break;
-        }
-        let correction = solve(&r);
-        for (a, b) in y.iter_mut().zip(&correction) {
-            *a += b;
-        }
-        r = residual(&y);
+            .collect();
+        let settings = QDLDLSettingsBuilder::default()
+            .logical(true)
+            .regularize_enable(false)
+            .build()
+            .map_err(|e| Refused::Factorisation(e.to_string()))?;
+        let ldl = QDLDLFactorisation::new(&unshifted, Some(settings))
+            .map_err(|e| Refused::Factorisation(e.to_string()))?;
+        Ok(Self {
+            k: unshifted.clone(),
+            d: vec![1.0; unshifted.n],
+            unshifted,
+            diagonal,
+            nf,
+            norms,
+            ldl,
+            at: None,
+        })
     }
-    // Refinement aims at a misfit of 1; a solve within ROW_SLACK of it is still taken,
-    // as the caller corrects what is left on the rows with a solve whose right-hand
-    // side is that small (on walk's larger matrices refinement stalled at 15-300).
-    let m = misfit(&r);
-    if !m.is_finite() || m > ROW_SLACK {
-        if super::trace() {
-            let (vars, (row, worst)) = (largest(&r), worst_row(&r));
-            eprintln!(
-                "  kkt residual: variables {vars:.2e} (rhs {big:.2e}), worst row {row} of {} {worst:.2e} (norm {:.2e}, rhs {:.2e})",
-                k.n - nf,
-                norms.get(row).copied().unwrap_or(0.0),
-                rhs.get(nf + row).copied().unwrap_or(0.0)
-            );
+
+    /// Factorises the matrix at `shift`, when its inertia is right: positive definite on
+    /// the rows' null space, with the rows independent (as many positive pivots as free
+    /// variables, and every pivot nonzero).
+    fn factor(&mut self, shift: f64) -> Result<(), Refused> {
+        if self.at == Some(shift) {
+            return Ok(());
         }
-        return Err(Refused::Residual {
-            misfit: m,
-            row: worst_row(&r).0,
-        });
+        self.at = None;
+        let mut k = self.unshifted.clone();
+        for &(p, w) in &self.diagonal {
+            k.nzval[p] += shift * w;
+        }
+        // Factorised equilibrated (D K D has the inertia of K): QDLDL pivots in a fixed
+        // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the
+        // diagonal) it counted 601 positive pivots where a dense eigendecomposition
+        // found the 611 of a definite null space.
+        let d = equilibration(&k);
+        let mut scaled = Vec::with_capacity(k.nzval.len());
+        for j in 0..k.n {
+            for p in k.colptr[j]..k.colptr[j + 1] {
+                scaled.push(k.nzval[p] * d[k.rowval[p]] * d[j]);
+            }
+        }
+        let entries: Vec<usize> = (0..scaled.len()).collect();
+        self.ldl.update_values(&entries, &scaled);
+        self.ldl
+            .refactor()
+            .map_err(|e| Refused::Factorisation(e.to_string()))?;
+        (self.k, self.d) = (k, d);
+        let ldl = &self.ldl;
+        if ldl.D.iter().any(|d| *d == 0.0 || !d.is_finite()) {
+            return Err(Refused::Factorisation("a non-finite pivot".into()));
+        }
+        if ldl.positive_inertia() != self.nf {
+            return Err(Refused::Inertia {
+                positive: ldl.positive_inertia(),
+                free: self.nf,
+                rows: self.k.n - self.nf,
+            });
+        }
+        self.at = Some(shift);
+        Ok(())
     }
-    Ok(y)
+
+    /// The solution of `K y = rhs` at the shift last factorised, when the solve is
+    /// accurate: the variables' residual within [`RESIDUAL`] of their right-hand side,
+    /// and every row's within [`ROW_RESIDUAL`] in the QP's own scaling (the unit rows'
+    /// residuals times their `norms`).
+    fn solve(&mut self, rhs: &[f64]) -> Result<Vec<f64>, Refused> {
+        let (k, d, nf, norms) = (&self.k, &self.d, self.nf, &self.norms);
+        let ldl = &mut self.ldl;
+        let mut solve = |r: &[f64]| -> Vec<f64> {
+            let mut z: Vec<f64> = r.iter().zip(d).map(|(a, b)| a * b).collect();
+            ldl.solve(&mut z);
+            z.iter().zip(d).map(|(a, b)| a * b).collect()
+        };
+        // The residual of the system without the rows' regularisation: refined against it,
+        // the rows hold to round-off rather than to δ·y, which on a unit-scaled stiff row
+        // (multipliers 1e4-1e6 there) broke `step`'s acceleration continuity by 4e-3.
+        let residual = |y: &[f64]| -> Vec<f64> {
+            let ky = symmetric_product(k, y);
+            (0..y.len())
+                .map(|i| {
+                    let unregularised = if i >= nf {
+                        ROW_REGULARISATION * y[i]
+                    } else {
+                        0.0
+                    };
+                    rhs[i] - ky[i] - unregularised
+                })
+                .collect()
+        };
+        // Measured apart: the variables' right-hand side carries the curvature of the fixed
+        // variables (up to 7e8 × their step on `step`), and a residual relative to that
+        // broke linear equality rows by 2e-5, 200× the feasibility tolerance.
+        let big = rhs[..nf].iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let largest = |r: &[f64]| r[..nf].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // The worst row's residual in the QP's scaling, and which row it is.
+        let worst_row = |r: &[f64]| {
+            r[nf..]
+                .iter()
+                .zip(norms)
+                .map(|(v, n)| (v * n).abs())
+                .enumerate()
+                .fold((0, 0.0f64), |a, (i, v)| if v > a.1 { (i, v) } else { a })
+        };
+        let misfit = |r: &[f64]| (largest(r) / (RESIDUAL * big)).max(worst_row(r).1 / ROW_RESIDUAL);
+        let mut y = solve(rhs);
+        let mut r = residual(&y);
+        for _ in 0..REFINEMENTS {
+            if misfit(&r) <= 1.0 {
+                break;
+            }
+            let correction = solve(&r);
+            for (a, b) in y.iter_mut().zip(&correction) {
+                *a += b;
+            }
+            r = residual(&y);
+        }
+        // Refinement aims at a misfit of 1; a solve within ROW_SLACK of it is still taken,
+        // as the caller corrects what is left on the rows with a solve whose right-hand
+        // side is that small (on walk's larger matrices refinement stalled at 15-300).
+        let m = misfit(&r);
+        if !m.is_finite() || m > ROW_SLACK {
+            if super::trace() {
+                let (vars, (row, worst)) = (largest(&r), worst_row(&r));
+                eprintln!(
+                    "  kkt residual: variables {vars:.2e} (rhs {big:.2e}), worst row {row} of {} {worst:.2e} (norm {:.2e}, rhs {:.2e})",
+                    k.n - nf,
+                    norms.get(row).copied().unwrap_or(0.0),
+                    rhs.get(nf + row).copied().unwrap_or(0.0)
+                );
+            }
+            return Err(Refused::Residual {
+                misfit: m,
+                row: worst_row(&r).0,
+            });
+        }
+        Ok(y)
+    }
 }
 
 /// Where a reduced row comes from: the QP's equality or inequality row of that index.
@@ -596,6 +792,61 @@ type UnitRow = (Vec<(usize, f64)>, f64, f64);
 pub struct Newton {
     pub x: Vec<f64>,
     pub shift: f64,
+    system: System,
+}
+
+/// What a further solve on a Newton step's rows needs (its [`Newton::correction`]): the
+/// step's KKT matrix, factorised, and which QP variables and rows it is over.
+struct System {
+    kkt: ShiftedKkt,
+    /// The QP's variables.
+    n: usize,
+    free: Vec<usize>,
+    reduced: Vec<UnitRow>,
+    origins: Vec<Origin>,
+}
+
+impl Newton {
+    /// The second-order correction of this step (Nocedal & Wright §18.3, on its own
+    /// KKT matrix): the change p of the QP's variables, smallest in the curvature's
+    /// metric, that brings its rows back to what the QP asked of them, given what they
+    /// `missed` at the trial (per equality row, then per inequality row: the row's value
+    /// there less the value asked). It solves `A_W p = −missed_W` with the same
+    /// variables fixed (at no change) as the step, on the step's factorisation.
+    ///
+    /// Why: along the phase durations and the force weights the rows are curved enough
+    /// that Newton steps 20-50× the QP's broke them by 1e-2-0.5 on `step`, so the filter
+    /// rejected most of them though they pointed at the solution.
+    pub fn correction(&mut self, missed: (&[f64], &[f64])) -> Result<Vec<f64>, Refused> {
+        let System {
+            kkt,
+            n,
+            free,
+            reduced,
+            origins,
+        } = &mut self.system;
+        let nf = free.len();
+        let wanted: Vec<UnitRow> = reduced
+            .iter()
+            .zip(origins.iter())
+            .map(|((a, _, norm), origin)| {
+                let m = match *origin {
+                    Origin::Equality(r) => missed.0[r],
+                    Origin::Inequality(r) => missed.1[r],
+                };
+                (a.clone(), -m / norm, *norm)
+            })
+            .collect();
+        let mut rhs = vec![0.0; kkt.unshifted.n];
+        add_rows_rhs(&wanted, nf, &mut rhs);
+        kkt.factor(self.shift)?;
+        let y = kkt.solve(&rhs)?;
+        let mut p = vec![0.0; *n];
+        for (k, &c) in free.iter().enumerate() {
+            p[c] = y[k];
+        }
+        Ok(p)
+    }
 }
 
 /// Why [`newton_step`] gave no step.
@@ -619,15 +870,17 @@ pub enum Refused {
 /// break added to the set and the step solved again (at most [`REPAIRS`] times), then
 /// cut back towards the QP's solution where rows still bind ([`ratio`]). Returns the
 /// QP's variables at the end of that, the shift, and how far along from the QP's
-/// solution to Newton's it got.
+/// solution to Newton's it got. The shift is searched from `hint` (the last step's),
+/// a repair's from the step it repairs.
 pub fn active_set_step(
     qp: &Qp,
     h: &[Entry],
     sol: &QpSolution,
     metric: &[f64],
+    hint: f64,
 ) -> Result<(Newton, f64, Vec<bool>), Refused> {
     let mut active = active_rows(qp, sol);
-    let mut newton = newton_step(qp, h, sol, &active, metric)?;
+    let mut newton = newton_step(qp, h, sol, &active, metric, hint)?;
     for _ in 0..REPAIRS {
         let broken = broken_rows(qp, &sol.x, &newton.x, &active);
         if broken.is_empty() {
@@ -640,12 +893,13 @@ pub fn active_set_step(
         // inconsistent. When neither solves, the ratio test cuts the step at its first
         // broken row.
         let first = broken[0].0;
+        let shift = newton.shift;
         let attempt = |rows: &mut dyn Iterator<Item = usize>| {
             let mut with = active.clone();
             for k in rows {
                 with[k] = true;
             }
-            newton_step(qp, h, sol, &with, metric).map(|n| (n, with))
+            newton_step(qp, h, sol, &with, metric, shift).map(|n| (n, with))
         };
         match attempt(&mut broken.iter().map(|b| b.0))
             .or_else(|_| attempt(&mut std::iter::once(first)))
@@ -670,46 +924,6 @@ pub fn active_set_step(
         *x = x0 + alpha * (*x - x0);
     }
     Ok((newton, alpha, active))
-}
-
-/// The second-order correction of a step taken on the `active` set (Nocedal & Wright
-/// §18.3, on the Newton step's own KKT matrix): the change p of the QP's variables,
-/// smallest in the curvature's metric, that brings the active rows back to what the
-/// QP asked of them, given what they `missed` at the trial (per equality row, then per
-/// inequality row: the row's value there less the value asked). It solves
-/// `A_W p = −missed_W` with the same variables fixed (at no change) as the step.
-///
-/// Why: along the phase durations and the force weights the rows are curved enough
-/// that Newton steps 20-50× the QP's broke them by 1e-2-0.5 on `step`, so the filter
-/// rejected most of them though they pointed at the solution.
-pub fn correction(
-    qp: &Qp,
-    h: &[Entry],
-    active: &[bool],
-    missed: (&[f64], &[f64]),
-    metric: &[f64],
-) -> Result<Vec<f64>, Refused> {
-    let shifted = Qp {
-        n: qp.n,
-        q: vec![0.0; qp.n],
-        eq: qp.eq.clone(),
-        b_eq: missed.0.iter().map(|m| -m).collect(),
-        ineq: qp.ineq.clone(),
-        b_in: missed.1.iter().map(|m| -m).collect(),
-        ..Default::default()
-    };
-    let none = QpSolution {
-        x: vec![0.0; qp.n],
-        z_eq: vec![0.0; qp.b_eq.len()],
-        z_in: vec![0.0; qp.b_in.len()],
-        status: clarabel::solver::SolverStatus::Solved,
-        iterations: 0,
-        first_status: None,
-        retries: 0,
-        rung: Rung::Tight,
-        attained: 0.0,
-    };
-    newton_step(&shifted, h, &none, active, metric).map(|n| n.x)
 }
 
 /// The inequality rows not `held` that the step from `from` to `to` leaves beyond
@@ -770,6 +984,7 @@ fn symmetric_product(k: &CscMatrix<f64>, y: &[f64]) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::qp::Rung;
     use super::*;
     use clarabel::solver::SolverStatus;
 
@@ -812,7 +1027,7 @@ mod tests {
         let active = active_rows(&p, &sol);
         assert_eq!(active, vec![true, false]);
         let step =
-            newton_step(&p, &h, &sol, &active, &[1.0; 3]).expect("definite on the null space");
+            newton_step(&p, &h, &sol, &active, &[1.0; 3], 0.0).expect("definite on the null space");
         assert_eq!(step.shift, 0.0);
         let x = step.x;
         // With x₂ = 1 − x₁ the cost is x₁² − 3.5 x₁ + const: x₁ = 1.75.
@@ -830,7 +1045,7 @@ mod tests {
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
         assert!(matches!(
-            newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]),
+            newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3], 0.0),
             Err(Refused::Inertia {
                 positive: 1,
                 free: 2,
@@ -846,7 +1061,8 @@ mod tests {
         let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_001), (2, 2, 1.0)];
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
-        let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
+        let step =
+            newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3], 0.0).expect("lifted");
         // 1e-5 lifts it, and so does the half-decade below, 10^-5.5 (1e-6 does not).
         assert!(
             (step.shift - 10f64.powf(-5.5)).abs() < 1e-12,
@@ -861,7 +1077,8 @@ mod tests {
         let h = vec![(0, 0, 1.0), (1, 1, 1.0), (1, 2, 1.000_005), (2, 2, 1.0)];
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
-        let step = newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3]).expect("lifted");
+        let step =
+            newton_step(&p, &h, &sol, &active_rows(&p, &sol), &[1.0; 3], 0.0).expect("lifted");
         assert_eq!(step.shift, 1e-5);
     }
 
@@ -881,7 +1098,7 @@ mod tests {
         sol.z_in[0] = 0.0;
         let active = active_rows(&p, &sol);
         assert_eq!(active, vec![false, false]);
-        let x = newton_step(&p, &h, &sol, &active, &[1.0; 3])
+        let x = newton_step(&p, &h, &sol, &active, &[1.0; 3], 0.0)
             .expect("dependent rows are fine")
             .x;
         assert!((x.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{x:?}");
@@ -906,13 +1123,14 @@ mod tests {
         let p = qp(h.clone());
         let sol = solution(vec![0.0, 0.5, 0.5]);
         let active = active_rows(&p, &sol);
-        let c = correction(&p, &h, &active, (&[0.3], &[0.0, 0.0]), &[1.0; 3]).expect("definite");
+        let mut step = newton_step(&p, &h, &sol, &active, &[1.0; 3], 0.0).expect("definite");
+        let c = step.correction((&[0.3], &[0.0, 0.0])).expect("definite");
         let want = [0.0, -0.225, -0.075];
         for (a, b) in c.iter().zip(want) {
             assert!((a - b).abs() < 1e-9, "{c:?}");
         }
         // Nothing missed, nothing to correct.
-        let zero = correction(&p, &h, &active, (&[0.0], &[0.0, 0.0]), &[1.0; 3]).expect("definite");
+        let zero = step.correction((&[0.0], &[0.0, 0.0])).expect("definite");
         assert!(zero.iter().all(|v| v.abs() < 1e-12), "{zero:?}");
     }
 
@@ -970,15 +1188,85 @@ mod tests {
         all[1] = true;
         all[2] = true;
         assert!(matches!(
-            newton_step(&p, &h, &sol, &all, &[1.0; 2]),
+            newton_step(&p, &h, &sol, &all, &[1.0; 2], 0.0),
             Err(Refused::Residual { .. })
         ));
         let (step, alpha, active) =
-            active_set_step(&p, &h, &sol, &[1.0; 2]).expect("the first broken row alone");
+            active_set_step(&p, &h, &sol, &[1.0; 2], 0.0).expect("the first broken row alone");
         assert_eq!(active, vec![true, false, true]);
         assert_eq!(alpha, 1.0);
         for (x, want) in step.x.iter().zip([0.5, 0.5]) {
             assert!((x - want).abs() < 1e-9, "{:?}", step.x);
         }
+    }
+
+    /// A stand-in for the KKT solve whose inertia is right from `least` on, with the
+    /// shifts it was asked for.
+    fn lifted_from(
+        least: f64,
+        asked: &mut Vec<f64>,
+    ) -> impl FnMut(f64) -> Result<f64, Refused> + '_ {
+        move |shift| {
+            asked.push(shift);
+            if shift >= least {
+                Ok(shift)
+            } else {
+                Err(Refused::Inertia {
+                    positive: 0,
+                    free: 1,
+                    rows: 0,
+                })
+            }
+        }
+    }
+
+    #[test]
+    fn the_shift_search_finds_the_least_rung_that_works_from_any_hint() {
+        let rungs: Vec<f64> = (0..SHIFT_RUNGS).map(shift_rung).collect();
+        assert_eq!(rungs[0], 1e-8);
+        assert_eq!(rungs[SHIFT_RUNGS - 1], 1.0);
+        // What trying every shift from the bottom finds, for needs at, between, below
+        // and beyond the rungs.
+        let mut needs = vec![0.0, 5e-9, 2.0];
+        needs.extend(rungs.iter().flat_map(|&r| [r, 1.2 * r]));
+        for need in needs {
+            let want = std::iter::once(0.0)
+                .chain(rungs.iter().copied())
+                .find(|&s| s >= need);
+            for hint in std::iter::once(0.0).chain(rungs.iter().copied()) {
+                let mut asked = Vec::new();
+                let got = least_shift(rung_of(hint), lifted_from(need, &mut asked));
+                match want {
+                    Some(w) => assert_eq!(got.map(|g| g.0), Ok(w), "need {need:e}, hint {hint:e}"),
+                    None => assert!(got.is_err(), "need {need:e}, hint {hint:e}"),
+                }
+                // Never more than 0, the gallop over 17 rungs and its bisection.
+                assert!(asked.len() <= 10, "need {need:e}, hint {hint:e}: {asked:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn from_the_rung_that_works_the_shift_search_costs_three_solves() {
+        // 0, the hint, the rung below it: the ladder from the bottom asked for 8 here.
+        let need = shift_rung(9);
+        let mut asked = Vec::new();
+        let got = least_shift(rung_of(need), lifted_from(need, &mut asked));
+        assert_eq!(got.map(|g| g.0), Ok(need));
+        assert_eq!(asked, vec![0.0, shift_rung(9), shift_rung(8)]);
+    }
+
+    #[test]
+    fn two_inaccurate_solves_running_end_the_shift_search() {
+        let mut asked = 0;
+        let got = least_shift(None, |_| -> Result<(), Refused> {
+            asked += 1;
+            Err(Refused::Residual {
+                misfit: 1e4,
+                row: 0,
+            })
+        });
+        assert!(matches!(got, Err(Refused::Residual { .. })));
+        assert_eq!(asked, 2);
     }
 }

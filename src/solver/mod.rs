@@ -31,6 +31,7 @@
 mod augment;
 pub mod bfgs;
 mod convexity;
+mod csc;
 mod curvature;
 mod eqp;
 mod filter;
@@ -186,7 +187,7 @@ pub struct Settings {
     /// accepted, 50 rejected and none refused (README, sessions 19-21).
     pub active_set_newton: bool,
     /// Whether a rejected Newton step on the active set is corrected to second order
-    /// on its rows and tried again (see `eqp::correction`).
+    /// on its rows and tried again (see `eqp::Newton::correction`).
     pub newton_correction: bool,
     /// The multiple of the current violation (or of `feasibility_tol`, if larger) to
     /// which a Newton step on the active set may raise it (see [`NEWTON_BAND`]; 1: no
@@ -469,6 +470,9 @@ fn solve_once<N: Nlp>(
     let mut qp_failures = 0;
     // How far the Newton step on the active set may reach, in lengths of the QP's step.
     let mut newton_reach = NEWTON_REACH_START;
+    // The last Newton step's shift, where the next one's search starts (see
+    // `eqp::least_shift`).
+    let mut shift_hint = 0.0;
     // `MULTICONTACT_NEWTON=0` / `=1` turns the Newton step off or on, for comparing runs.
     let newton_on = match std::env::var("MULTICONTACT_NEWTON").as_deref() {
         Ok("0") => false,
@@ -783,7 +787,7 @@ fn solve_once<N: Nlp>(
         let newton = unclipped
             .as_ref()
             .and_then(|(h, metric)| {
-                eqp::active_set_step(&qp, h, &sol, metric)
+                eqp::active_set_step(&qp, h, &sol, metric, shift_hint)
                     .inspect_err(|why| {
                         if trace() {
                             eprintln!(
@@ -794,8 +798,10 @@ fn solve_once<N: Nlp>(
                     })
                     .ok()
             })
-            .and_then(|(eqp::Newton { x: de, shift }, alpha, active)| {
+            .and_then(|(mut newton, alpha, active)| {
                 let curvature = unclipped.as_ref()?;
+                let (de, shift) = (std::mem::take(&mut newton.x), newton.shift);
+                shift_hint = shift;
                 // Along the segment from the QP's step to Newton's, as far as the bounds
                 // and the region allow.
                 let reach = radius.min(newton_reach * step.max(1e-12));
@@ -833,7 +839,7 @@ fn solve_once<N: Nlp>(
                 let mut de = de;
                 if verdict.is_none() && finite(&t) && st.newton_correction {
                     if let Some((dc, tc)) = newton_correction(
-                        nlp, &cur, &t, &qp, &map, &active, curvature, &scale, (&lo, &hi), &at,
+                        nlp, &cur, &t, &qp, &map, &active, &mut newton, &scale, (&lo, &hi), &at,
                     ) {
                         let vc = judge_by(&tc, predicted(&dc)).filter(|_| holds(&tc));
                         if trace() {

@@ -41,12 +41,8 @@ pub(super) fn newton_decrease(grad: &[f64], h: &[(usize, usize, f64)], d: &[f64]
     -(lin + quad)
 }
 
-/// The unclipped model's curvature (upper-triangular entries over the QP's variables)
-/// and the region's metric per variable, as the Newton step on the active set uses them.
-pub(super) type Unclipped = (Vec<(usize, usize, f64)>, Vec<f64>);
-
 /// The Newton trial `t` corrected to second order on its `active` set
-/// ([`eqp::correction`]): its step and the point, or nothing when the correction is
+/// ([`eqp::Newton::correction`]): its step and the point, or nothing when the correction is
 /// refused or longer than the step it corrects.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn newton_correction<N: Nlp>(
@@ -56,12 +52,11 @@ pub(super) fn newton_correction<N: Nlp>(
     qp: &Qp,
     map: &RowMap,
     active: &[bool],
-    unclipped: &Unclipped,
+    newton: &mut eqp::Newton,
     scale: &[f64],
     (lo, hi): (&[f64], &[f64]),
     at: &impl Fn(Vec<f64>, bool) -> Point,
 ) -> Option<(Vec<f64>, Point)> {
-    let (h, metric) = unclipped;
     let n = cur.x.len();
     let de: Vec<f64> = (0..n).map(|i| t.x[i] - cur.x[i]).collect();
     // On the held rows the correction aims at the QP's bound, which also takes up what
@@ -100,7 +95,8 @@ pub(super) fn newton_correction<N: Nlp>(
             held
         );
     }
-    let p = eqp::correction(qp, h, active, (&eq_missed, &in_missed), metric)
+    let p = newton
+        .correction((&eq_missed, &in_missed))
         .inspect_err(|why| {
             if trace() {
                 eprintln!("  newton correction: refused, {why:?}");

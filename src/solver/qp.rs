@@ -218,9 +218,9 @@ impl Qp {
             "P must be upper triangular"
         );
         let (pi, pj, pv) = triplets(&[(&self.p, 0)]);
-        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let p = super::csc::from_triplets(n, n, &pi, &pj, &pv);
         let (ai, aj, av) = triplets(&[(&self.eq, 0), (&self.ineq, m_eq)]);
-        let a = CscMatrix::new_from_triplets(m_eq + m_in, n, ai, aj, av);
+        let a = super::csc::from_triplets(m_eq + m_in, n, &ai, &aj, &av);
         let mut b = self.b_eq.clone();
         b.extend_from_slice(&self.b_in);
         let mut cones = Vec::new();
