@@ -14,6 +14,21 @@ pub(super) struct CurvatureAt {
     blocks: Vec<Option<BlockAt>>,
 }
 
+/// Why a block's kept curvature is evaluated again (see [`CurvatureAt::stale`]): the
+/// first of these that holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Stale {
+    /// Never evaluated.
+    New,
+    /// Kept for more than [`CURVATURE_KEPT_FOR`] iterations.
+    Aged,
+    /// One of its variables moved more than [`CURVATURE_MOVE`].
+    Moved,
+    /// Its variables held, but a row's weight changed more than
+    /// [`CURVATURE_WEIGHT_CHANGE`].
+    Reweighted,
+}
+
 struct BlockAt {
     x: Vec<f64>,
     w: Vec<f64>,
@@ -39,7 +54,7 @@ impl CurvatureAt {
     }
 
     /// The blocks (over `locals`, holding `rows`) whose curvature at `x` with the row
-    /// weights `w` must be evaluated again at iteration `it`.
+    /// weights `w` must be evaluated again at iteration `it`, each with why.
     pub(super) fn stale<N: Nlp>(
         &self,
         nlp: &N,
@@ -47,20 +62,31 @@ impl CurvatureAt {
         x: &[f64],
         w: &[f64],
         it: usize,
-    ) -> Vec<usize> {
+    ) -> Vec<(usize, Stale)> {
         let largest = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let holds = |k: usize, at: &BlockAt| {
-            it - at.iteration <= CURVATURE_KEPT_FOR
-                && locals[k]
+        let why =
+            |k: usize, at: &BlockAt| {
+                if it - at.iteration > CURVATURE_KEPT_FOR {
+                    Some(Stale::Aged)
+                } else if !locals[k]
                     .iter()
                     .zip(&at.x)
                     .all(|(&i, b)| (x[i] - b).abs() <= CURVATURE_MOVE * nlp.variable_scale(i))
-                && w[rows[k].clone()].iter().zip(&at.w).all(|(a, b)| {
+                {
+                    Some(Stale::Moved)
+                } else if !w[rows[k].clone()].iter().zip(&at.w).all(|(a, b)| {
                     (a - b).abs() <= CURVATURE_WEIGHT_CHANGE * (b.abs() + 1e-3 * largest)
-                })
-        };
+                }) {
+                    Some(Stale::Reweighted)
+                } else {
+                    None
+                }
+            };
         (0..self.blocks.len())
-            .filter(|&k| !self.blocks[k].as_ref().is_some_and(|at| holds(k, at)))
+            .filter_map(|k| match &self.blocks[k] {
+                None => Some((k, Stale::New)),
+                Some(at) => why(k, at).map(|s| (k, s)),
+            })
             .collect()
     }
 

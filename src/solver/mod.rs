@@ -1081,11 +1081,12 @@ fn solve_once<N: Nlp>(
             }
             let w: Vec<f64> = lam_b.iter().zip(&scale).map(|(l, s)| l * s).collect();
             if computed_curvature {
-                let stale = if reuse_curvature {
+                let why = if reuse_curvature {
                     curvature_at.stale(nlp, (&locals, &block_rows), &next.x, &w, it)
                 } else {
-                    (0..blocks.len()).collect()
+                    (0..blocks.len()).map(|k| (k, Stale::New)).collect()
                 };
+                let stale: Vec<usize> = why.iter().map(|s| s.0).collect();
                 let hs = if stale.is_empty() {
                     Some(Vec::new())
                 } else {
@@ -1095,11 +1096,15 @@ fn solve_once<N: Nlp>(
                     Some(hs) => {
                         if trace() {
                             eprintln!(
-                            "  curvature: computed {} of {} blocks in {:.0} ms (the oldest kept from iteration {})",
+                            "  curvature: computed {} of {} blocks in {:.0} ms (the oldest kept from iteration {}; new {}, aged {}, moved {}, reweighted {})",
                             stale.len(),
                             blocks.len(),
                             t_curv.elapsed().as_secs_f64() * 1e3,
-                            curvature_at.oldest()
+                            curvature_at.oldest(),
+                            why.iter().filter(|s| s.1 == Stale::New).count(),
+                            why.iter().filter(|s| s.1 == Stale::Aged).count(),
+                            why.iter().filter(|s| s.1 == Stale::Moved).count(),
+                            why.iter().filter(|s| s.1 == Stale::Reweighted).count(),
                         );
                         }
                         if !stale.is_empty() {

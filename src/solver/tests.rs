@@ -1359,7 +1359,11 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
     let x = vec![1.0, 4.7, 3.8, 1.4];
     let w = vec![0.5, 0.0];
     let mut at = CurvatureAt::new(2);
-    assert_eq!(at.stale(&nlp, parts, &x, &w, 10), [0, 1], "never evaluated");
+    assert_eq!(
+        at.stale(&nlp, parts, &x, &w, 10),
+        [(0, Stale::New), (1, Stale::New)],
+        "never evaluated"
+    );
     at.record(&[0, 1], parts, &x, &w, 10);
     assert!(at.stale(&nlp, parts, &x, &w, 11).is_empty());
     assert!(at
@@ -1367,14 +1371,14 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
         .is_empty());
     assert_eq!(
         at.stale(&nlp, parts, &x, &w, 11 + CURVATURE_KEPT_FOR),
-        [0, 1],
+        [(0, Stale::Aged), (1, Stale::Aged)],
         "too old"
     );
     let mut moved = x.clone();
     moved[2] += 2.0 * CURVATURE_MOVE;
     assert_eq!(
         at.stale(&nlp, parts, &moved, &w, 11),
-        [1],
+        [(1, Stale::Moved)],
         "only the block whose variable moved"
     );
     moved[2] = x[2] + 0.5 * CURVATURE_MOVE;
@@ -1383,12 +1387,12 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
     assert!(at.stale(&nlp, parts, &x, &[0.54, 1e-5], 11).is_empty());
     assert_eq!(
         at.stale(&nlp, parts, &x, &[0.6, 0.0], 11),
-        [0],
+        [(0, Stale::Reweighted)],
         "a weight changed by a fifth"
     );
     assert_eq!(
         at.stale(&nlp, parts, &x, &[0.5, 1e-3], 11),
-        [1],
+        [(1, Stale::Reweighted)],
         "a row took a weight"
     );
     // Evaluated again, a block is judged from its new point.
@@ -1396,7 +1400,7 @@ fn a_blocks_computed_curvature_is_kept_only_while_its_variables_and_weights_bare
     assert_eq!(at.oldest(), 10);
     assert_eq!(
         at.stale(&nlp, parts, &moved, &w, 11 + CURVATURE_KEPT_FOR),
-        [0]
+        [(0, Stale::Aged)]
     );
 }
 
