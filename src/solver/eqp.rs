@@ -214,9 +214,8 @@ pub fn newton_step(
     // The least shift of the variables' diagonal that makes the inertia right
     // (IPOPT's inertia correction): negative curvature left on the null space is
     // lifted, and every other direction keeps its curvature but for the shift.
-    // Assembled once (sorting the triplets is most of it: up to 1e6 with the
-    // augmentation), with every free variable's diagonal stored, so that each shift
-    // only adds to those entries.
+    // Assembled once (up to 1e6 triplets with the augmentation), with every free
+    // variable's diagonal stored, so that each shift only adds to those entries.
     for k in 0..nf {
         ki.push(k);
         kj.push(k);
@@ -237,15 +236,13 @@ pub fn newton_step(
     let mut probes = Vec::new();
     let found = least_shift(rung_of(hint), |shift| {
         let solved = kkt.factor(shift).and_then(|()| kkt.solve(&rhs));
-        probes.push(format!(
-            "{shift:.1e} {}",
-            match &solved {
-                Ok(_) => "ok",
-                Err(Refused::Inertia { .. }) => "inertia",
-                Err(Refused::Residual { .. }) => "inaccurate",
-                Err(Refused::Factorisation(_)) => "singular",
-            }
-        ));
+        let outcome = match &solved {
+            Ok(_) => "ok",
+            Err(Refused::Inertia { .. }) => "inertia",
+            Err(Refused::Residual { .. }) => "inaccurate",
+            Err(Refused::Factorisation(_)) => "singular",
+        };
+        probes.push((shift, outcome));
         solved
             .inspect_err(|why| match why {
                 Refused::Inertia {
@@ -276,7 +273,11 @@ pub fn newton_step(
             ms(symbolic - assembled),
             probes.len(),
             ms(started.elapsed() - symbolic),
-            probes.join(", ")
+            probes
+                .iter()
+                .map(|(shift, outcome)| format!("{shift:.1e} {outcome}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let (shift, y) = found?;
@@ -320,13 +321,16 @@ enum Probe<T> {
 /// The least shift at which `solve` succeeds, 0 or a [`shift_rung`], with its result,
 /// searched from `hint` (the rung that worked last; `None`: from the bottom).
 ///
-/// The shift is monotone: a larger one lifts the curvature further. So the search
-/// gallops from the hint (down when it works, up when it fails: 1, 2, 4… rungs) and then
-/// bisects the bracket, and finds what trying every rung from the bottom would. Why:
-/// the ladder from 0 up, a decade at a time and bisected once, cost 7-9 factorisations
-/// at the 3.2e-4 that cartwheel_near case 3 needed for its first 90 iterations (3 856
-/// failed factorisations in its 165 Newton steps); from the hint it costs three
-/// (0, the hint, the rung below). 0 is tried first: late in a solve it is what works.
+/// A larger shift lifts the curvature further, and lifts a zero pivot (a singular
+/// matrix: the curvature on the null space is zero somewhere) too. So the search gallops
+/// from the hint (down while it works, up while it fails: 1, 2, 4… rungs), bisects the
+/// bracket, and finds what trying every rung from the bottom would where the inertia is
+/// monotone in the shift (near-dependent active rows make it noisy: there the two can
+/// stop at different rungs, as on cartwheel_near case 3 at iteration 249). Why: the
+/// ladder from 0 up, a decade at a time and bisected once, cost 7-9 factorisations at
+/// the 3.2e-4 that cartwheel_near case 3 needed for its first 90 Newton steps (3 856
+/// refused factorisations in its 165 steps); from the hint it costs three (0, the
+/// hint, the rung below). 0 is tried first: late in a solve it is what works.
 fn least_shift<T>(
     hint: Option<usize>,
     mut solve: impl FnMut(f64) -> Result<T, Refused>,
