@@ -194,7 +194,7 @@ pub fn newton_step(
     // makes its rows' pivots 1e8, against which a dependent row's −δ cancelled to an
     // exact zero on `step`. (That was before the equilibration in `solve_kkt`; the
     // measured runs had both.)
-    add_rows_rhs(&reduced, nf, &mut rhs);
+    add_rows_rhs(reduced.iter().map(|(a, b, _)| (&a[..], *b)), nf, &mut rhs);
     for (r, (a, _, _)) in reduced.iter().enumerate() {
         let row = nf + r;
         for (x, &(c, v)) in a.iter().enumerate() {
@@ -298,11 +298,16 @@ pub fn newton_step(
     })
 }
 
-/// Each reduced row's constant on its row of the right-hand side, and the
-/// augmentation's `ρ Aᵀ b` on the variables' (see [`newton_step`]).
-fn add_rows_rhs(reduced: &[UnitRow], nf: usize, rhs: &mut [f64]) {
-    for (r, (a, b, _)) in reduced.iter().enumerate() {
-        rhs[nf + r] = *b;
+/// Each reduced row's constant `b` (given with its entries, in the rows' order) on its
+/// row of the right-hand side, and the augmentation's `ρ Aᵀ b` on the variables' (see
+/// [`newton_step`]).
+fn add_rows_rhs<'a>(
+    rows: impl Iterator<Item = (&'a [(usize, f64)], f64)>,
+    nf: usize,
+    rhs: &mut [f64],
+) {
+    for (r, (a, b)) in rows.enumerate() {
+        rhs[nf + r] = b;
         for &(c, v) in a {
             rhs[c] += AUGMENTATION * v * b;
         }
@@ -355,60 +360,42 @@ fn least_shift<T>(
             Probe::Fails
         }
     };
-    let mut best = match probe(0.0) {
-        Probe::Works(t) => return Ok((0.0, t)),
-        Probe::Fails => None,
-        Probe::Abort(why) => return Err(why),
-    };
+    if let Probe::Works(t) = probe(0.0) {
+        return Ok((0.0, t));
+    }
     // Every rung below `lo` fails; `hi` works (SHIFT_RUNGS: none known to).
-    let (mut lo, mut hi) = (0, SHIFT_RUNGS);
-    let mut tried =
-        |k: usize, lo: &mut usize, hi: &mut usize, best: &mut Option<T>| match probe(shift_rung(k))
-        {
+    let (mut lo, mut hi, mut best) = (0, SHIFT_RUNGS, None);
+    let start = hint.unwrap_or(0).min(SHIFT_RUNGS - 1);
+    let (mut k, mut reach, mut first, mut bisecting) = (start, 1, None, false);
+    loop {
+        let worked = match probe(shift_rung(k)) {
             Probe::Works(t) => {
-                *hi = k;
-                *best = Some(t);
-                Ok(true)
+                (hi, best) = (k, Some(t));
+                true
             }
             Probe::Fails => {
-                *lo = k + 1;
-                Ok(false)
+                lo = k + 1;
+                false
             }
-            Probe::Abort(why) => Err(why),
+            Probe::Abort(why) => return best.map(|t| (shift_rung(hi), t)).ok_or(why),
         };
-    let start = hint.unwrap_or(0).min(SHIFT_RUNGS - 1);
-    let outcome = (|| {
-        let mut reach = 1;
-        if tried(start, &mut lo, &mut hi, &mut best)? {
-            while lo < hi {
-                let k = hi.saturating_sub(reach).max(lo);
-                if !tried(k, &mut lo, &mut hi, &mut best)? {
-                    break;
-                }
-                reach *= 2;
-            }
+        // Galloping away from the hint while the outcome stays the first one.
+        bisecting |= worked != *first.get_or_insert(worked);
+        if lo >= hi {
+            break;
+        }
+        k = if bisecting {
+            (lo + hi) / 2
+        } else if worked {
+            hi.saturating_sub(reach).max(lo)
         } else {
-            while lo < SHIFT_RUNGS {
-                if tried(
-                    (start + reach).min(SHIFT_RUNGS - 1),
-                    &mut lo,
-                    &mut hi,
-                    &mut best,
-                )? {
-                    break;
-                }
-                reach *= 2;
-            }
-        }
-        while lo < hi && hi < SHIFT_RUNGS {
-            tried((lo + hi) / 2, &mut lo, &mut hi, &mut best)?;
-        }
-        Ok(())
-    })();
-    match (best, outcome) {
-        (Some(t), _) => Ok((shift_rung(hi), t)),
-        (None, Err(why)) => Err(why),
-        (None, Ok(())) => Err(refused.expect("a rung was tried")),
+            (start + reach).min(SHIFT_RUNGS - 1)
+        };
+        reach *= 2;
+    }
+    match best {
+        Some(t) => Ok((shift_rung(hi), t)),
+        None => Err(refused.expect("a rung was tried")),
     }
 }
 
@@ -499,6 +486,8 @@ struct ShiftedKkt {
     /// The unit rows' norms (see [`UnitRow`]).
     norms: Vec<f64>,
     ldl: QDLDLFactorisation<f64>,
+    /// Every stored entry's index (what `update_values` takes).
+    entries: Vec<usize>,
     /// The matrix last factorised, its equilibration, and its shift when that
     /// factorisation succeeded.
     k: CscMatrix<f64>,
@@ -530,6 +519,7 @@ impl ShiftedKkt {
         let ldl = QDLDLFactorisation::new(&unshifted, Some(settings))
             .map_err(|e| Refused::Factorisation(e.to_string()))?;
         Ok(Self {
+            entries: (0..unshifted.nzval.len()).collect(),
             k: unshifted.clone(),
             d: vec![1.0; unshifted.n],
             unshifted,
@@ -549,27 +539,20 @@ impl ShiftedKkt {
             return Ok(());
         }
         self.at = None;
-        let mut k = self.unshifted.clone();
+        self.k.nzval.copy_from_slice(&self.unshifted.nzval);
         for &(p, w) in &self.diagonal {
-            k.nzval[p] += shift * w;
+            self.k.nzval[p] += shift * w;
         }
         // Factorised equilibrated (D K D has the inertia of K): QDLDL pivots in a fixed
         // order, and on `step`'s raw matrix (curvature from 1e-8 to 7e8 on the
         // diagonal) it counted 601 positive pivots where a dense eigendecomposition
         // found the 611 of a definite null space.
-        let d = equilibration(&k);
-        let mut scaled = Vec::with_capacity(k.nzval.len());
-        for j in 0..k.n {
-            for p in k.colptr[j]..k.colptr[j + 1] {
-                scaled.push(k.nzval[p] * d[k.rowval[p]] * d[j]);
-            }
-        }
-        let entries: Vec<usize> = (0..scaled.len()).collect();
-        self.ldl.update_values(&entries, &scaled);
+        self.d = equilibration(&self.k);
+        self.ldl
+            .update_values(&self.entries, &equilibrated_values(&self.k, &self.d));
         self.ldl
             .refactor()
             .map_err(|e| Refused::Factorisation(e.to_string()))?;
-        (self.k, self.d) = (k, d);
         let ldl = &self.ldl;
         if ldl.D.iter().any(|d| *d == 0.0 || !d.is_finite()) {
             return Err(Refused::Factorisation("a non-finite pivot".into()));
@@ -737,17 +720,24 @@ pub(super) fn equilibrated_ldl(
 ) -> Result<(Vec<f64>, QDLDLFactorisation<f64>), String> {
     let d = equilibration(k);
     let mut scaled = k.clone();
-    for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            scaled.nzval[p] *= d[k.rowval[p]] * d[j];
-        }
-    }
+    scaled.nzval = equilibrated_values(k, &d);
     let settings = QDLDLSettingsBuilder::default()
         .regularize_enable(false)
         .build()
         .map_err(|e| e.to_string())?;
     let ldl = QDLDLFactorisation::new(&scaled, Some(settings)).map_err(|e| e.to_string())?;
     Ok((d, ldl))
+}
+
+/// The stored values of `D K D`, in K's order.
+fn equilibrated_values(k: &CscMatrix<f64>, d: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(k.nzval.len());
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            out.push(k.nzval[p] * d[k.rowval[p]] * d[j]);
+        }
+    }
+    out
 }
 
 /// Ruiz's symmetric equilibration: D with every row and column of D K D at most 1 in
@@ -829,8 +819,7 @@ impl Newton {
             reduced,
             origins,
         } = &mut self.system;
-        let nf = free.len();
-        let wanted: Vec<UnitRow> = reduced
+        let wanted = reduced
             .iter()
             .zip(origins.iter())
             .map(|((a, _, norm), origin)| {
@@ -838,11 +827,10 @@ impl Newton {
                     Origin::Equality(r) => missed.0[r],
                     Origin::Inequality(r) => missed.1[r],
                 };
-                (a.clone(), -m / norm, *norm)
-            })
-            .collect();
+                (&a[..], -m / norm)
+            });
         let mut rhs = vec![0.0; kkt.unshifted.n];
-        add_rows_rhs(&wanted, nf, &mut rhs);
+        add_rows_rhs(wanted, free.len(), &mut rhs);
         kkt.factor(self.shift)?;
         let y = kkt.solve(&rhs)?;
         let mut p = vec![0.0; *n];
