@@ -573,6 +573,10 @@ impl ShiftedKkt {
     /// and every row's within [`ROW_RESIDUAL`] in the QP's own scaling (the unit rows'
     /// residuals times their `norms`).
     fn solve(&mut self, rhs: &[f64]) -> Result<Vec<f64>, Refused> {
+        debug_assert!(
+            self.at.is_some(),
+            "solved only on a factorisation that held"
+        );
         let (k, d, nf, norms) = (&self.k, &self.d, self.nf, &self.norms);
         let ldl = &mut self.ldl;
         let mut solve = |r: &[f64]| -> Vec<f64> {
