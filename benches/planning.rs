@@ -8,6 +8,7 @@
 //! reported `time_limit` with the violations where it stopped). `PLAN_MOTIONS=walk,climb`
 //! restricts the motions: the rows of the others are kept from the table already in
 //! the file, each with the budget it ran under, so the nine can be run in parts.
+//! `PLAN_CASES=2,3` likewise restricts the force cases (the other cases' rows are kept).
 //! Targets on the 2-core machine: each motion under 10 s, all nine runs under 60 s.
 
 use multicontact::model::reach::warn_of_barred_swings;
@@ -28,13 +29,20 @@ fn main() {
     let motions: Vec<String> = std::env::var("PLAN_MOTIONS")
         .map(|v| v.split(',').map(str::to_string).collect())
         .unwrap_or_else(|_| MOTIONS.iter().map(|s| s.to_string()).collect());
+    let cases: Option<Vec<String>> = std::env::var("PLAN_CASES")
+        .ok()
+        .map(|v| v.split(',').map(|c| format!("case {}", c.trim())).collect());
     for m in &motions {
         if let Ok(sc) = Scenario::load(&root.join("scenarios").join(format!("{m}.toml"))) {
             warn_of_barred_swings(&sc);
         }
     }
     let mut outcomes = Vec::new();
-    for run in runs(Table::IV, &motions) {
+    let chosen = |label: &str| cases.as_ref().is_none_or(|c| c.iter().any(|l| l == label));
+    for run in runs(Table::IV, &motions)
+        .into_iter()
+        .filter(|r| chosen(&r.label))
+    {
         eprintln!("planning {} {} ...", run.motion, run.label);
         let o = run_one(&root.join("scenarios"), &run, budget, false, &|| false);
         eprintln!(
@@ -49,7 +57,7 @@ fn main() {
     let doc = root.join("docs/benchmarks.md");
     let text = std::fs::read_to_string(&doc).unwrap_or_default();
     let mut rows: Vec<Row> = outcomes.iter().map(|o| Row::of(o, budget)).collect();
-    let kept = kept_rows(&text, &motions);
+    let kept = kept_rows(&text, &motions, &chosen);
     rows.extend(kept);
     rows.sort_by_key(|r| {
         let m = MOTIONS
@@ -114,9 +122,9 @@ impl Row {
 
 const HEADER: &str = "| motion | case | budget (s) | status | iterations | seconds | cost (N² m² s) | inequality violation (dense, own units) | closure (dense) m / rad | paper Table IV: iterations / CPU / status / cost |";
 
-/// The rows of the table in `text` whose motion this invocation did not run (only from a
-/// table with this header: an older layout is not merged).
-fn kept_rows(text: &str, ran: &[String]) -> Vec<Row> {
+/// The rows of the table in `text` that this invocation did not run, by motion and case
+/// (only from a table with this header: an older layout is not merged).
+fn kept_rows(text: &str, ran: &[String], case_ran: &dyn Fn(&str) -> bool) -> Vec<Row> {
     let (Some(a), Some(b)) = (text.find(BEGIN), text.find(END)) else {
         return Vec::new();
     };
@@ -136,7 +144,7 @@ fn kept_rows(text: &str, ran: &[String]) -> Vec<Row> {
                 return None;
             }
             let motion = cells[0].to_string();
-            if ran.contains(&motion) {
+            if ran.contains(&motion) && case_ran(cells[1]) {
                 return None;
             }
             Some(Row {

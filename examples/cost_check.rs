@@ -2,7 +2,7 @@
 //! interval by the planner's Gauss-Legendre rule (`GAUSS_LEGENDRE`) against Simpson's
 //! rule on 2 000 panels (the integrand sampled from the plan itself); prints the intervals where the
 //! two differ by more than 0.1 % and the totals. Shows how far the solver's quadrature
-//! is from the integral it stands for (README, "The planner today", session 22).
+//! is from the integral it stands for (docs/planner.md, session 22).
 use multicontact::planner::PlanFile;
 use multicontact::problem::transcription::GAUSS_LEGENDRE;
 use multicontact::problem::Problem;

@@ -6,7 +6,7 @@
 //! Beside λ: the stance bodies' drift per engine step of 1 ms, |FK(χ + h v) − FK(χ)|
 //! with the plan's velocity `v` in Rapier's coordinates `χ` (base centre of mass,
 //! angles), which Rapier integrates linearly (m, worst stance body). It peaks where
-//! walk's bad windows take in their error (README, "The replay", session 23), but
+//! walk's bad windows take in their error (docs/replay.md, session 23), but
 //! rooting the multibody at the stance foot, which removes it, made those windows
 //! worse: a measure of how fast the stance chain moves, not a proven cause.
 use multicontact::metrics::linearised::instability_rate;

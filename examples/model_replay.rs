@@ -8,7 +8,7 @@
 //! contact (velocity level: each step brings the stance bodies to rest); `targeted` that
 //! contact aimed at the plan's `J(q_k) q̇(t_k + h/2)` instead of rest. Against
 //! `simulate`'s windows they separate what the discretisation costs any such engine
-//! from what Rapier adds (README, "The replay", sessions 24, 25 and 27).
+//! from what Rapier adds (docs/replay.md, sessions 24, 25 and 27).
 use multicontact::problem::Problem;
 use multicontact::sim::ideal::{replay_window, Integrator};
 use multicontact::sim::reference::Reference;

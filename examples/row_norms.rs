@@ -3,7 +3,7 @@
 //! the least, mean and largest over the kind's rows, and the plan's phase durations.
 //! Rows whose entries are far above the others dominate the filter's violation after
 //! any short step; climb's boundary acceleration rows read 3.4e4 against 1 for the
-//! position rows (README, "The planner today", session 33).
+//! position rows (docs/planner.md, session 33).
 use multicontact::planner::PlanFile;
 use multicontact::problem::Problem;
 use multicontact::trajectory::params::ParamKind;

@@ -3,7 +3,7 @@
 //! (stances met, joints in bounds, every other link clear of the surfaces), from the
 //! last posture found and up to STARTS random starts (default `reach::STARTS`). Shows
 //! which base angles a phase can take: `check` reports a swing whose neighbours'
-//! postures cannot be joined (README, "The cartwheel").
+//! postures cannot be joined (docs/cartwheel.md).
 use multicontact::model::reach::{posture_at_angle, Starts, ANGLE_STEP, STARTS};
 use multicontact::model::Scenario;
 

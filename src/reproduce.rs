@@ -194,9 +194,13 @@ pub fn runs(table: Table, motions: &[String]) -> Vec<Run> {
                     for case in 1..=3u8 {
                         let mut o = no_cost(BaseMode::Computed, Transcription::Taylor, 8, 3);
                         o.case = Some(case);
-                        o.max_iterations = Some(1000);
                         if t == Table::IV {
+                            // The optimal motions keep the scenario's own iteration limit:
+                            // the cartwheel's cases need more than 1 000 (README, "The
+                            // benchmark motions today").
                             o.cost = Some(CostMode::Torque);
+                        } else {
+                            o.max_iterations = Some(1000);
                         }
                         push(format!("case {case}"), o, case as usize);
                     }

@@ -36,7 +36,7 @@ pub enum Command {
     /// Exits 2 when a file is invalid or a phase has no such posture. Warns when a phase
     /// on a single stance body would have to turn the base through an angle at which no
     /// posture clears the surfaces, both ways round, to join its neighbours' postures: no
-    /// plan can then exist (README, "The cartwheel").
+    /// plan can then exist (docs/cartwheel.md).
     Check(CheckArgs),
     /// Plan a scenario's motion and verify it densely.
     ///
@@ -496,12 +496,12 @@ pub struct PlanArgs {
     /// How the computed curvature becomes the QP's convex model: blocks (each block's
     /// semidefinite part; the default) or sum (the blocks whole, their sum made
     /// semidefinite where it is not: lower costs on climb and walk, but more iterations
-    /// on walk; README, "The planner today", session 36)
+    /// on walk; docs/planner.md, session 36)
     #[arg(long, value_enum)]
     pub convexify: Option<crate::model::scenario::Convexify>,
     /// How far the trust region lets each remainder's epigraph variable move per unit of
     /// radius, in its function's units (default 1; cartwheel_near's case 1 converged
-    /// cold at 100 and lagged at 1; README, "The planner today", session 40)
+    /// cold at 100 and lagged at 1; docs/planner.md, session 40)
     #[arg(long, value_name = "UNITS", allow_negative_numbers = true)]
     pub remainder_trust: Option<f64>,
     #[command(flatten)]

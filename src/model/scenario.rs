@@ -84,7 +84,7 @@ pub struct PlannerFile {
 /// start's does), where the inequalities are imposed exactly: the
 /// planner adds one where the dense verifier finds a converged plan's inequality
 /// violated between what the interval's Taylor rows bound (semi-infinite programming's
-/// exchange step; README, "The planner today", session 32).
+/// exchange step; docs/planner.md, session 32).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExactInstant {
@@ -128,7 +128,7 @@ pub enum ForceMode {
     Variables,
 }
 /// Where the closure equalities of an interval beside a touchdown or lift-off are
-/// expanded (README, "The planner today", session 11).
+/// expanded (docs/planner.md, session 11).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum ClosureAnchor {
@@ -140,7 +140,7 @@ pub enum ClosureAnchor {
 }
 
 /// The units the phase boundaries' velocity and acceleration rows are scaled by
-/// (README, "The planner today", session 34).
+/// (docs/planner.md, session 34).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum BoundaryUnits {
@@ -164,7 +164,7 @@ pub enum Convexify {
     Sum,
 }
 
-/// How the planner models the Lagrangian's curvature (README, "The planner today").
+/// How the planner models the Lagrangian's curvature (docs/planner.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Curvature {
@@ -220,7 +220,7 @@ pub struct PlannerSettings {
     pub boundary_units: BoundaryUnits,
     pub convexify: Convexify,
     /// How far the trust region lets a remainder's epigraph variable move per unit of
-    /// radius, in its function's units (README, "The planner today", session 40).
+    /// radius, in its function's units (docs/planner.md, session 40).
     pub remainder_trust: f64,
     /// The least planned friction margin (DESIGN.md's `(μ f_n − |f_t|) / (μ f_n)`):
     /// the plan keeps `|f_t| ≤ (1 − m) μ f_n`, so a replayed force may err by that

@@ -676,7 +676,7 @@ impl Problem {
     /// function's units. It only follows its function's coefficients, which the region
     /// on P already limits; but far from feasible a remainder falls by thousands of
     /// units in a step, and at 1 the variables then lag behind it, each step's longest
-    /// component (README, "The planner today", session 40).
+    /// component (docs/planner.md, session 40).
     pub fn aux_trust_scale(&self, i: usize) -> Option<f64> {
         self.aux_row(i)
             .map(|r| self.sc.planner.remainder_trust * self.rows[r].scale)

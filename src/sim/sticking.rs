@@ -7,7 +7,7 @@
 //! velocity-product acceleration a point fixed to a turning chain has), in every step:
 //! a creep proportional to the step that no friction force opposes. On the cartwheel's
 //! hand, with the whole body swinging over it, that was 0.66 mm in 0.2 s at 1 ms, 0.33
-//! mm at 0.5 ms and 0.17 mm at 0.25 ms (README, "The replay", session 31).
+//! mm at 0.5 ms and 0.17 mm at 0.25 ms (docs/replay.md, session 31).
 //!
 //! The engine's own update tells what that term is: with `Φ(q, s v)` the linear update
 //! in Rapier's coordinates, `p(Φ(q, s v)) = p + s a + s² b + O(s³)` for any point fixed

@@ -20,13 +20,13 @@ pub struct WorldSettings {
     pub dt: f64,
     /// Rapier's `num_solver_iterations` (its substeps). One by default: at a fixed step,
     /// every further substep made walk's and step's segment drift worse (1 ms: walk
-    /// 0.84, 1.37 and 1.81 mm with 1, 2 and 3; README, "The replay", session 15),
+    /// 0.84, 1.37 and 1.81 mm with 1, 2 and 3; docs/replay.md, session 15),
     /// though they allow stiffer contacts.
     pub substeps: usize,
     /// Projected Gauss-Seidel sweeps per substep (Rapier's
     /// `num_internal_pgs_iterations`, default 1). One sweep leaves the coupled
     /// contact-and-multibody solve far from converged: a loaded foot slid 3 mm in 0.1 s
-    /// with its force well inside the cone (README, "The replay"). Rapier integrates
+    /// with its force well inside the cone (docs/replay.md, session 14). Rapier integrates
     /// the positions with the velocities of this pass, so what it leaves unconverged
     /// moves the robot: on exact statics with rigid contacts 16 sweeps leave 1.9e-6 rad
     /// after one step, 64 2.4e-11 (from zero impulses; from the plan's, 32 reach
@@ -41,7 +41,7 @@ pub struct WorldSettings {
     /// move the positions with a softened impulse (its `cfm_factor`, 0.994 at 1 kHz and
     /// ζ = 10) and leave the rest to a stabilisation pass that moves only velocities, so
     /// a loaded contact lets the robot sag in every step until its penetration bias
-    /// catches up: 5.9e-6 rad in one step of exact statics at 1 kHz (README, "The replay",
+    /// catches up: 5.9e-6 rad in one step of exact statics at 1 kHz (docs/replay.md,
     /// session 28). At 0 the bias and the softening are both zero (Rapier's `erp` and
     /// `cfm` vanish with the frequency): the contacts are velocity-level constraints with
     /// no position correction, which a replay of at most a few seconds does not need.
@@ -55,13 +55,13 @@ pub struct WorldSettings {
     /// `h·max|v| ≥ 1e-3`, so no feed-forward can follow it: a walker joint at 3 rad/s
     /// gets up to 0.3 rad/s² of spurious acceleration in a step (1.5e-2 fed `c` at
     /// `v + h a`), and walk's replay drifted 44 mrad in a window where the explicit
-    /// update drifts 0.1 (README, "The replay", session 29).
+    /// update drifts 0.1 (docs/replay.md, session 29).
     pub implicit_coriolis: bool,
     /// Ask each robot-surface friction row for the velocity that keeps its point's
     /// displacement over the step zero to second order (`sim::sticking`), or (false)
     /// hold its velocity at zero as stock Rapier does, which lets a sticking point creep
     /// by its velocity-product acceleration times `h²/2` per step: 0.66 mm in 0.2 s
-    /// under the cartwheel's hand at 1 ms (README, "The replay", session 31).
+    /// under the cartwheel's hand at 1 ms (docs/replay.md, session 31).
     pub hold_sticking: bool,
     /// Pin the base in place (a fixed-base chain, for tests of the joint dynamics).
     pub fixed_base: bool,

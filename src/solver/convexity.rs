@@ -13,7 +13,7 @@
 //! there (a modified Cholesky factorisation in the sense of Gill, Murray and Wright);
 //! the QP's diagonal and the trust region bound the step along them.
 //!
-//! Measured (README, "The planner today", session 36), and not kept: mirroring the
+//! Measured (docs/planner.md, session 36), and not kept: mirroring the
 //! pivots (`L |D| Lᵀ`, twice the correction) made walk's model 200 times the unclipped
 //! Lagrangian along its late steps; shares θᵢ ∈ [0, 1] of each block's negative part,
 //! cut where the sum's pivots failed, kept a mean of 0.04 on climb (the whole sum has

@@ -53,7 +53,7 @@ fn benchmark_scenarios_are_reachable() {
     let mass = s[2]["mass"].as_f64().unwrap();
     assert!((45.0..=60.0).contains(&mass), "walker mass {mass}");
     // Every swing of every benchmark joins its neighbours' postures: cartwheel's since it
-    // lands the foot after a full turn (README, "The cartwheel").
+    // lands the foot after a full turn (docs/cartwheel.md).
     for got in s {
         for (k, p) in got["phase_details"].as_array().unwrap().iter().enumerate() {
             let barred = &p["barred_swing"];

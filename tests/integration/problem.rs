@@ -1483,7 +1483,7 @@ fn friction_margin_narrows_the_planned_cone() {
 }
 
 /// Why session 22's cartwheel (`tests/fixtures/cartwheel_back.toml`, the foot landing
-/// at angle 0) has no solution (README, "The cartwheel"): its swing must pass the torso
+/// at angle 0) has no solution (docs/cartwheel.md): its swing must pass the torso
 /// upright over the hand. Near a base angle of −0.6 on the right hand alone the shoulder is at most
 /// an arm's length (0.59 m) above the hand and the pelvis 0.2 m above the ground, and
 /// legs that flex at most 1.9 rad at the hip or extend 0.5 rad point at least 0.27 rad

@@ -211,7 +211,7 @@ fn one_step_of_a_torque_pulse_matches_the_model() {
 /// velocity-product forces (the default) Rapier's step is `M a = τ − c(q, v) − g`, the
 /// model's own dynamics, to round-off; Rapier's stock implicit form is its own
 /// approximation of `M a + c(q, v + h a) = τ − g`, which at these rates is off by up to
-/// 0.3 rad/s² (README, "The replay", session 29), and is asserted to differ so that the
+/// 0.3 rad/s² (docs/replay.md, session 29), and is asserted to differ so that the
 /// switch is seen to act.
 #[test]
 fn one_step_of_a_moving_chain_is_the_models_dynamics_with_explicit_coriolis() {
