@@ -199,6 +199,7 @@ pub fn runs(table: Table, motions: &[String]) -> Vec<Run> {
                             // the cartwheel's cases need more than 1 000 (README, "The
                             // benchmark motions today").
                             o.cost = Some(CostMode::Torque);
+                            o.max_iterations = None;
                         } else {
                             o.max_iterations = Some(1000);
                         }
@@ -521,4 +522,25 @@ pub fn findings(outcomes: &[Outcome]) -> Vec<String> {
         ));
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Table IV's optimal motions run to the scenario's own iteration limit (the
+    /// cartwheel's 1 500: its cold runs take 960-1 160), the feasibility tables to the
+    /// paper's limits.
+    #[test]
+    fn only_table_four_keeps_the_scenarios_iteration_limit() {
+        let motions: Vec<String> = MOTIONS.iter().map(|s| s.to_string()).collect();
+        let all = runs(Table::All, &motions);
+        for r in &all {
+            match r.table {
+                Table::IV => assert_eq!(r.overrides.max_iterations, None, "{r:?}"),
+                _ => assert!(r.overrides.max_iterations.is_some(), "{r:?}"),
+            }
+        }
+        assert_eq!(all.iter().filter(|r| r.table == Table::IV).count(), 9);
+    }
 }
