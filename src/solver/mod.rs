@@ -647,8 +647,7 @@ fn solve_once<N: Nlp>(
         let bounds = kkt::bound_multipliers(nlp, &cur, &map, &sol, &lo, &hi, radius);
         let (mut stationarity, mut complementarity) =
             kkt::qp_residuals(nlp, &cur, &lam, &bounds, &map, &scale, &eq);
-        let settled = viol <= st.feasibility_tol
-            && (pred.abs() <= st.optimality_tol * (1.0 + cur.ev.f.abs()) || step <= 1e-10);
+        let settled = settled(st, viol, pred, step, &cur.ev);
         if settled
             && (stationarity > st.stationarity_tol || complementarity > st.complementarity_tol)
         {
@@ -1326,6 +1325,19 @@ fn finish<N: Nlp>(
         timed_out: false,
         restarts: 0,
     }
+}
+
+/// Whether the point is feasible and the step's model has nothing left to gain: the
+/// QP predicts a cost change of at most `optimality_tol · (1 + |f|)`, or its step is
+/// negligible. Without a cost (the paper's Tables I-III) every feasible point is optimal
+/// (λ = 0 makes it a KKT point), and what the model "predicts" is only its curvature
+/// along steps the rows leave free: walk without a cost (Table II, `N_eq` 3) reached
+/// feasibility at iteration 23 and then took seven more steps of 2e-2 along the
+/// feasible set at predicted changes of 1e-9.
+fn settled(st: &Settings, viol: f64, pred: f64, step: f64, ev: &NlpEval) -> bool {
+    let cost_free = ev.f == 0.0 && ev.grad.iter().all(|&g| g == 0.0);
+    viol <= st.feasibility_tol
+        && (cost_free || pred.abs() <= st.optimality_tol * (1.0 + ev.f.abs()) || step <= 1e-10)
 }
 
 /// The reach of a second-order correction's QP (see `solve`): rows within this of

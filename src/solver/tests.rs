@@ -1611,3 +1611,28 @@ fn the_infeasibility_certificate_ignores_the_cost() {
     };
     assert!(linearly_infeasible(theta, penalised));
 }
+
+/// A feasible point of a problem without a cost is settled whatever the model predicts
+/// along the feasible set; with a cost the same prediction keeps it going.
+#[test]
+fn a_feasible_point_without_a_cost_is_settled() {
+    let st = Settings::default();
+    let free = NlpEval {
+        f: -0.0,
+        grad: vec![0.0; 3],
+        ..Default::default()
+    };
+    assert!(settled(&st, 1e-8, -1.5e-9, 2.8e-2, &free));
+    assert!(!settled(&st, 1e-5, 0.0, 0.0, &free), "infeasible");
+    let costly = NlpEval {
+        f: 0.5,
+        grad: vec![0.0, 1e-3, 0.0],
+        ..Default::default()
+    };
+    assert!(!settled(&st, 1e-8, -1.5e-9, 2.8e-2, &costly));
+    assert!(settled(&st, 1e-8, -1e-10, 2.8e-2, &costly));
+    assert!(
+        settled(&st, 1e-8, -1.5e-9, 1e-11, &costly),
+        "a negligible step"
+    );
+}
