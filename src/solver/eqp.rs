@@ -146,6 +146,12 @@ pub fn newton_step(
         slot[c] = k;
     }
     let nf = free.len();
+    // Every variable held by an active bound (the region's box, at a radius of 6e-8 on
+    // the cartwheel): the QP's solution is the only point of the active set, and QDLDL
+    // indexes the first pivot of an empty matrix (a panic, in session 45's run).
+    if nf == 0 {
+        return Err(Refused::NoFreeVariable);
+    }
     // The rows over the free variables, their constants moved over, each scaled to unit
     // norm (which leaves the step alone): rows in their units run from 1e-3 (a foot's
     // `y` closure) to 4.6e4 (acceleration continuity) on `step`. A row left without a
@@ -241,6 +247,7 @@ pub fn newton_step(
             Err(Refused::Inertia { .. }) => "inertia",
             Err(Refused::Residual { .. }) => "inaccurate",
             Err(Refused::Factorisation(_)) => "singular",
+            Err(Refused::NoFreeVariable) => "empty",
         };
         probes.push((shift, outcome));
         solved
@@ -860,6 +867,9 @@ pub enum Refused {
     /// The solve's residual against its tolerance (above 1: see [`solve_kkt`]), and the
     /// active row (in the order of the reduced rows) that misses most.
     Residual { misfit: f64, row: usize },
+    /// Every variable is held by an active bound or has no curvature: there is no
+    /// system to solve.
+    NoFreeVariable,
 }
 
 /// The Newton step on the QP's active set ([`newton_step`]), with the rows it would
@@ -1031,6 +1041,28 @@ mod tests {
         for (a, b) in x.iter().zip(want) {
             assert!((a - b).abs() < 1e-9, "{x:?}");
         }
+    }
+
+    #[test]
+    fn a_step_with_every_variable_at_a_bound_is_refused_not_a_panic() {
+        // Both variables held by active bounds (as by the region's box at a radius of
+        // 6e-8): no system is left to factorise.
+        let h = vec![(0, 0, 1.0), (1, 1, 1.0)];
+        let p = Qp {
+            n: 2,
+            p: h.clone(),
+            q: vec![1.0, 1.0],
+            ineq: vec![(0, 0, 1.0), (1, 1, 1.0)],
+            b_in: vec![0.0, 0.0],
+            ..Default::default()
+        };
+        let mut sol = solution(vec![0.0, 0.0]);
+        sol.z_eq.clear();
+        sol.z_in = vec![1.0, 1.0];
+        assert!(matches!(
+            newton_step(&p, &h, &sol, &[true, true], &[1.0; 2], 0.0),
+            Err(Refused::NoFreeVariable)
+        ));
     }
 
     #[test]
