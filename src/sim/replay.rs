@@ -24,8 +24,8 @@ pub struct ReplaySettings {
     /// The plan's torque sampled at each step's start, or (the default) the
     /// discretisation-consistent one, which also sets the start velocity
     /// (`half_step_velocity` is then unused). With explicit velocity-product forces the
-    /// consistent torque took walk's worst 0.2 s window from 7.5 to 3.7 mrad (README,
-    /// docs/replay.md, session 29).
+    /// consistent torque took walk's worst 0.2 s window from 7.5 to 3.7 mrad
+    /// (docs/replay.md, session 29).
     pub feed_forward: FeedForward,
     /// Start the contact solve from the plan's forces (`sim::warm_start`) rather than
     /// from zero impulses.
