@@ -128,6 +128,12 @@ pub struct Problem {
     /// Per phase and interval, the normalised phase times of the exact inequality rows
     /// ([`exact_points`]).
     exact_at: Vec<Vec<Vec<f64>>>,
+    /// Per Bernstein row of a mirrored pair (`Continuous::MIRRORED`), the row of the
+    /// same index on the pair's other side. The pair's functions sum to a constant and
+    /// share the epigraph variable, so the two rows' gradients are opposite on every
+    /// other variable: when both are active the QP fixes only the difference of their
+    /// multipliers (`solver::net_opposed`).
+    opposed: Vec<Option<usize>>,
 }
 
 /// Where an interval's inequalities are also rows at their exact values, as
@@ -361,6 +367,7 @@ impl Problem {
         let taylor = st.transcription == Transcription::Taylor;
         let mut aux_rows: Vec<usize> = Vec::new();
         let mut aux_terms: Vec<(usize, usize, f64)> = Vec::new();
+        let mut opposed_pairs: Vec<(usize, usize)> = Vec::new();
         let row_labels = |equality: bool, phase: usize, interval: usize| -> Vec<String> {
             match (st.transcription, equality) {
                 (Transcription::Taylor, false) => {
@@ -440,6 +447,11 @@ impl Problem {
                                 let ends = exact_at[k][i].len();
                                 for j in 0..bern {
                                     aux_terms.push((first + j, var, 1.0));
+                                }
+                                if shares {
+                                    let partner = aux_rows[aux_rows.len() - 1];
+                                    opposed_pairs
+                                        .extend((0..bern).map(|j| (partner + j, first + j)));
                                 }
                                 if !shares {
                                     for j in 0..REMAINDER_ROWS {
@@ -577,7 +589,13 @@ impl Problem {
         }
         lower.extend(aux_rows.iter().map(|&r| REMAINDER_FLOOR * rows[r].scale));
         upper.resize(map.len() + aux_rows.len(), f64::INFINITY);
+        let mut opposed = vec![None; rows.len()];
+        for &(a, b) in &opposed_pairs {
+            opposed[a] = Some(b);
+            opposed[b] = Some(a);
+        }
         Ok(Problem {
+            opposed,
             bern: bernstein_matrix(st.taylor_order),
             lower,
             upper,

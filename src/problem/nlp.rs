@@ -80,6 +80,9 @@ impl Nlp for Problem {
         let cost_weight = 1.0 / self.cost_reference();
         Some(self.weighted_row_hessians(x, w, &chosen, Some(cost_weight)))
     }
+    fn opposed_row(&self, row: usize) -> Option<usize> {
+        self.opposed[row]
+    }
     fn row_family(&self, row: usize) -> String {
         self.rows[row].family.name().to_string()
     }

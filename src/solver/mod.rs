@@ -107,6 +107,13 @@ pub trait Nlp {
         let mut all = self.lagrangian_hessians(x, w)?;
         Some(which.iter().map(|&k| std::mem::take(&mut all[k])).collect())
     }
+    /// The row whose gradient is `row`'s negated on every variable but one they share
+    /// (the other side of a two-sided band, both held by one epigraph variable), if
+    /// any: when both are active only the difference of their multipliers is
+    /// determined (see [`net_opposed`]).
+    fn opposed_row(&self, _row: usize) -> Option<usize> {
+        None
+    }
     /// A name for row `row`'s family, for reporting infeasibility.
     fn row_family(&self, _row: usize) -> String {
         "constraint".into()
@@ -343,6 +350,7 @@ fn solve_once<N: Nlp>(
     // constraints' curvature, so a warm start from a converged balance plan took
     // rejected steps of 3e-6 and 28 iterations to confirm it (5 at 1e-3; the cold
     // solve 36 → 18; 58 at 1e-2).
+    let opposed: Vec<Option<usize>> = (0..m).map(|r| nlp.opposed_row(r)).collect();
     let mut blocks: Vec<(BlockBfgs, Range<usize>)> = nlp
         .blocks()
         .into_iter()
@@ -634,14 +642,17 @@ fn solve_once<N: Nlp>(
                 sol.z_in[map.in_pos[k]]
             };
         }
+        // What the rows' multipliers say about the rows: a two-sided band's pair only in
+        // its difference.
+        let lam_net = net_opposed(&lam, &opposed);
         // The largest multiplier of a row the QP met (an elastic row's multiplier is the
         // penalty itself and says nothing about the row).
-        let lam_sat = map
+        let (lam_sat, sat_row) = map
             .rows
             .iter()
-            .map(|&r| lam[r].abs())
-            .filter(|l| *l < 0.99 * mu)
-            .fold(0.0f64, f64::max);
+            .filter(|&&r| lam[r].abs() < 0.99 * mu)
+            .map(|&r| (lam_net[r].abs(), r))
+            .fold((0.0f64, usize::MAX), |a, b| if b.0 > a.0 { b } else { a });
         let pred = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
         // The KKT measures of the scaled NLP at the current point.
         let bounds = kkt::bound_multipliers(nlp, &cur, &map, &sol, &lo, &hi, radius);
@@ -1061,7 +1072,7 @@ fn solve_once<N: Nlp>(
             // curvature weight: clipped to the largest multiplier of a row the QP met.
             // Unclipped, walk's BFGS blocks grew to 1e8 × the cost's curvature and the
             // steps shrank to 1e-9.
-            let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
+            let lam_b: Vec<f64> = lam_net.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
             let t_curv = Instant::now();
             if let Some(window) = st
                 .curvature_window
@@ -1142,6 +1153,12 @@ fn solve_once<N: Nlp>(
         // half the violation.
         if accepted && slack <= st.feasibility_tol && lam_sat > mu / 1.5 {
             mu = (2.0 * lam_sat).min(10.0 * mu).min(st.max_penalty);
+            if trace() {
+                eprintln!(
+                    "  penalty {mu:.2e} after {} (multiplier {lam_sat:.2e})",
+                    nlp.row_label(sat_row)
+                );
+            }
         }
         let cur_viol = violation(nlp, &cur.gs);
         if slack <= st.feasibility_tol && lam_sat < mu / 20.0 {
@@ -1325,6 +1342,25 @@ fn finish<N: Nlp>(
         timed_out: false,
         restarts: 0,
     }
+}
+
+/// The multipliers with each active pair of opposed rows ([`Nlp::opposed_row`]) reduced
+/// to its net: `(λa, λb)` becomes `(max(λa − λb, 0), max(λb − λa, 0))`. The pair's
+/// gradients are opposite except along the variable they share, so the Lagrangian's
+/// curvature and its gradient on the other variables see only `λa − λb`; the sum is
+/// whatever the shared variable's bounds take, and a box bound's multiplier is free.
+/// Interior-point solves return such a pair at the centre of its range, which grows
+/// with the penalty that caps it: on the cartwheel's case 3, cold, a feasible point's
+/// right-hand closure band pair (both sides active, the remainder variable at the
+/// whole band) made `λ_sat` follow the penalty from 8.8e3 to 2.2e8 in 30 iterations.
+fn net_opposed(lam: &[f64], opposed: &[Option<usize>]) -> Vec<f64> {
+    lam.iter()
+        .enumerate()
+        .map(|(a, &la)| match opposed[a] {
+            Some(b) => (la - lam[b]).max(0.0),
+            None => la,
+        })
+        .collect()
 }
 
 /// Whether the point is feasible and the step's model has nothing left to gain: the

@@ -1636,3 +1636,80 @@ fn a_feasible_point_without_a_cost_is_settled() {
         "a negligible step"
     );
 }
+
+/// `min (x − 1)² + (y − 200)²` s.t. `|x| ≤ b − r` with `r ≥ b` a bound (a closure band
+/// whose remainder variable has taken all of it and is held there, as by the trust
+/// region's box): both sides of the band bind at the solution `x = 0`, `r = b`, with
+/// multipliers fixed only in their difference (2), for the 20-odd iterations the trust
+/// region takes `y` to its target.
+struct FilledBand;
+
+const FILLED_BAND: f64 = 5e-3;
+
+impl Nlp for FilledBand {
+    fn n(&self) -> usize {
+        3
+    }
+    fn m(&self) -> usize {
+        2
+    }
+    fn lower(&self) -> &[f64] {
+        &[-10.0, FILLED_BAND, -1e3]
+    }
+    fn upper(&self) -> &[f64] {
+        &[10.0, f64::INFINITY, 1e3]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn opposed_row(&self, row: usize) -> Option<usize> {
+        Some(1 - row)
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        let b = FILLED_BAND;
+        NlpEval {
+            f: (x[0] - 1.0).powi(2) + (x[2] - 200.0).powi(2),
+            grad: vec![2.0 * (x[0] - 1.0), 0.0, 2.0 * (x[2] - 200.0)],
+            g: vec![x[0] - b + x[1], -x[0] - b + x[1]],
+            jac: vec![(0, 0, 1.0), (0, 1, 1.0), (1, 0, -1.0), (1, 1, 1.0)],
+            hess: vec![(0, 0, 2.0), (2, 2, 2.0)],
+        }
+    }
+}
+
+#[test]
+fn a_filled_bands_pair_does_not_drive_the_penalty() {
+    let r = solve(
+        &FilledBand,
+        &[0.0, FILLED_BAND, 0.0],
+        &Settings::default(),
+        |_| true,
+    );
+    assert_converged(&r);
+    let want = [0.0, FILLED_BAND, 200.0];
+    assert!(
+        r.x.iter().zip(want).all(|(x, w)| (x - w).abs() < 1e-5),
+        "{:?}",
+        r.x
+    );
+    // The pair's net multiplier is 2 and the penalty starts at 10; the steering rule
+    // takes it to 100 for two iterations, where the QP left violations of 1e-5. With the
+    // pair's multipliers as the QP returned them (85 and 83 at a penalty of 100, the
+    // centre of what the penalty allows) it followed them to 170.
+    let top = r.history.iter().map(|h| h.penalty).fold(0.0, f64::max);
+    assert!(
+        top < 1.5e2,
+        "penalty reached {top:.1e} in {} iterations",
+        r.iterations
+    );
+}
+
+#[test]
+fn an_opposed_pair_keeps_its_net_multiplier() {
+    let opposed = [Some(1), Some(0), None];
+    assert_eq!(net_opposed(&[7.0, 5.0, 3.0], &opposed), vec![2.0, 0.0, 3.0]);
+    assert_eq!(net_opposed(&[0.0, 4.0, 0.0], &opposed), vec![0.0, 4.0, 0.0]);
+}

@@ -1863,3 +1863,65 @@ fn cartwheel_near_converges_in_cases_three_and_two_in_the_papers_cost_order() {
     }
     assert!(costs[0] < costs[1] && costs[1] < costs[2], "{costs:?}");
 }
+
+/// Opposed rows (what the solver nets the multipliers of) are a two-sided bound's
+/// Bernstein rows of one index, upper and lower: their gradients cancel on every
+/// parameter and add on the one epigraph variable they share.
+#[test]
+fn opposed_rows_are_the_two_sides_of_one_bound() {
+    use multicontact::solver::Nlp;
+    use std::collections::BTreeMap;
+    let pb = Problem::new(scenario("walk", PlannerFile::default())).unwrap();
+    let p = random_p(&pb, 11);
+    let ev = pb.evaluate(&pb.variables(&p), true);
+    let mut grads: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); pb.rows.len()];
+    for &(r, c, v) in &ev.jacobian {
+        *grads[r].entry(c).or_default() += v;
+    }
+    let (mut bands, mut torques) = (0, 0);
+    for (r, row) in pb.rows.iter().enumerate() {
+        let Some(s) = pb.opposed_row(r) else {
+            assert!(
+                !(row.label.contains(" band ") || row.family == Family::Torque)
+                    || !row.label.split(' ').last().unwrap().starts_with('#'),
+                "{} has no opposed row",
+                row.label
+            );
+            continue;
+        };
+        assert_eq!(pb.opposed_row(s), Some(r), "{}", row.label);
+        assert_ne!(row.family, Family::Friction);
+        if r > s {
+            continue;
+        }
+        assert_eq!(
+            row.label.replace(" upper ", " lower "),
+            pb.rows[s].label,
+            "{} against {}",
+            row.label,
+            pb.rows[s].label
+        );
+        let mut sum = grads[r].clone();
+        for (&c, &v) in &grads[s] {
+            *sum.entry(c).or_default() += v;
+        }
+        let scale = grads[r].values().fold(0.0f64, |m, v| m.max(v.abs()));
+        let shared: Vec<usize> = sum
+            .iter()
+            .filter(|(_, v)| v.abs() > 1e-10 * scale)
+            .map(|(&c, _)| c)
+            .collect();
+        assert_eq!(shared.len(), 1, "{}: {:?}", row.label, shared);
+        assert!(shared[0] >= pb.n_params(), "{}", row.label);
+        assert!((sum[&shared[0]] - 2.0).abs() < 1e-12);
+        if row.label.contains(" band ") {
+            bands += 1;
+        } else {
+            torques += 1;
+        }
+    }
+    assert!(
+        bands > 0 && torques > 0,
+        "{bands} band and {torques} torque pairs"
+    );
+}
