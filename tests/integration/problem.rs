@@ -1883,7 +1883,7 @@ fn opposed_rows_are_the_two_sides_of_one_bound() {
         let Some(s) = pb.opposed_row(r) else {
             assert!(
                 !(row.label.contains(" band ") || row.family == Family::Torque)
-                    || !row.label.split(' ').last().unwrap().starts_with('#'),
+                    || !row.label.split(' ').next_back().unwrap().starts_with('#'),
                 "{} has no opposed row",
                 row.label
             );
