@@ -323,10 +323,14 @@ const QP_FAILURES_BEFORE_RESTART: usize = 6;
 /// Solves `nlp` from `x0`; `progress` sees every iteration (and may stop the solve by
 /// returning false). Also says whether it stopped early to be restarted, and why (see
 /// `Settings::restart_after`), in which case the point is returned unpolished.
+///
+/// `accepted_x` holds the latest accepted point throughout, for the caller to recover a
+/// solve that panics (see `restart::solve`).
 fn solve_once<N: Nlp>(
     nlp: &N,
     x0: &[f64],
     st: &Settings,
+    accepted_x: &mut Vec<f64>,
     mut progress: impl FnMut(&Iteration) -> bool,
 ) -> (SolveResult, Option<Stall>) {
     let start = Instant::now();
@@ -346,6 +350,7 @@ fn solve_once<N: Nlp>(
         .map(|(i, v)| v.clamp(lo[i], hi[i]))
         .collect();
     let mut cur = at(x0, true);
+    accepted_x.clone_from(&cur.x);
     // Each block starts at 1e-3 × identity: at 1e-4 the empty model underestimated the
     // constraints' curvature, so a warm start from a converged balance plan took
     // rejected steps of 3e-6 and 28 iterations to confirm it (5 at 1e-3; the cold
@@ -1141,6 +1146,7 @@ fn solve_once<N: Nlp>(
                 radius = (2.0 * radius).min(st.max_radius);
             }
             cur = next;
+            accepted_x.clone_from(&cur.x);
             stalled = 0;
             last_step = step;
         } else {
@@ -1307,6 +1313,26 @@ fn record(
         seconds: start.elapsed().as_secs_f64(),
         qp_rows: 0,
     }
+}
+
+/// A solve that ended without its loop's own verdict (a panic inside it) as failed at
+/// `x`, its latest accepted point.
+fn failed_at<N: Nlp>(
+    nlp: &N,
+    x: Vec<f64>,
+    iterations: usize,
+    history: Vec<Iteration>,
+) -> SolveResult {
+    let ev = nlp.eval(&x, true);
+    let gs = (0..nlp.m()).map(|i| ev.g[i] / nlp.row_scale(i)).collect();
+    finish(
+        nlp,
+        Point { x, ev, gs },
+        Status::Failed,
+        iterations,
+        Instant::now(),
+        history,
+    )
 }
 
 fn finish<N: Nlp>(

@@ -12,7 +12,8 @@
 //! [`RESTART_AFTER`] iterations, or once several step QPs in a row have failed at one
 //! point (`QP_FAILURES_BEFORE_RESTART`), which a fresh model also gets past.
 
-use super::{solve_once, Iteration, Nlp, Settings, SolveResult, Stall};
+use super::{failed_at, solve_once, Iteration, Nlp, Settings, SolveResult, Stall};
+use std::panic::AssertUnwindSafe;
 use std::time::Instant;
 
 /// Iterations on the computed curvature without the best stationarity halving after
@@ -51,7 +52,37 @@ pub fn solve<N: Nlp>(
             restart_after: st.restart_after.filter(|_| restarts < MAX_RESTARTS),
             ..st.clone()
         };
-        let (mut part, stuck) = solve_once(nlp, &x, &part_settings, |it| progress(&shift(it)));
+        let mut accepted = x.clone();
+        let mut seen: Vec<Iteration> = Vec::new();
+        let run = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            solve_once(nlp, &x, &part_settings, &mut accepted, |it| {
+                seen.push(shift(it));
+                progress(&shift(it))
+            })
+        }));
+        let (mut part, stuck) = match run {
+            Ok(done_part) => done_part,
+            Err(payload) => {
+                // A bug in a dependency or in this solver should not cost the run's work
+                // (cartwheel case 3, cold, lost 35 minutes to a panic inside QDLDL in
+                // session 45): the latest accepted point comes back as a failed solve.
+                let what = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown".into());
+                eprintln!(
+                    "solver: panic after iteration {} ({what}); returning the last accepted point as failed",
+                    done + seen.len()
+                );
+                let iterations = done + seen.len();
+                history.append(&mut seen);
+                let mut part = failed_at(nlp, accepted, iterations, history);
+                part.seconds = start.elapsed().as_secs_f64();
+                part.restarts = restarts;
+                return part;
+            }
+        };
         history.extend(part.history.iter().map(shift));
         done += part.iterations;
         // A part stops stuck only with iterations left (see `solve_once`).

@@ -1713,3 +1713,59 @@ fn an_opposed_pair_keeps_its_net_multiplier() {
     assert_eq!(net_opposed(&[7.0, 5.0, 3.0], &opposed), vec![2.0, 0.0, 3.0]);
     assert_eq!(net_opposed(&[0.0, 4.0, 0.0], &opposed), vec![0.0, 4.0, 0.0]);
 }
+
+/// `min (x − 10)²`, whose evaluation panics beyond `x = 3` (a bug anywhere below the
+/// solver, as the panic inside QDLDL that session 45's 35-minute cartwheel run lost).
+struct PanicsFarOut;
+
+impl Nlp for PanicsFarOut {
+    fn n(&self) -> usize {
+        1
+    }
+    fn m(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &[-100.0]
+    }
+    fn upper(&self) -> &[f64] {
+        &[100.0]
+    }
+    fn is_equality(&self, _: usize) -> bool {
+        false
+    }
+    fn has_cost_hessian(&self) -> bool {
+        true
+    }
+    fn eval(&self, x: &[f64], _: bool) -> NlpEval {
+        assert!(x[0] <= 3.0, "evaluated at {}", x[0]);
+        NlpEval {
+            f: (x[0] - 10.0).powi(2),
+            grad: vec![2.0 * (x[0] - 10.0)],
+            g: vec![x[0] - 50.0],
+            jac: vec![(0, 0, 1.0)],
+            hess: vec![(0, 0, 2.0)],
+        }
+    }
+}
+
+#[test]
+fn a_panic_inside_the_solve_returns_the_last_accepted_point() {
+    let r = solve(&PanicsFarOut, &[0.0], &Settings::default(), |_| true);
+    assert_eq!(r.status, Status::Failed);
+    let last = r
+        .history
+        .iter()
+        .rev()
+        .find(|h| h.accepted)
+        .expect("an accepted step");
+    assert!(r.x[0] > 0.0 && r.x[0] <= 3.0, "{:?}", r.x);
+    assert!((r.cost - (r.x[0] - 10.0).powi(2)).abs() < 1e-12);
+    assert_eq!(r.iterations, r.history.len());
+    assert!(
+        (last.cost - r.cost).abs() < 1e-12,
+        "{} vs {}",
+        last.cost,
+        r.cost
+    );
+}
