@@ -649,7 +649,7 @@ fn solve_once<N: Nlp>(
         }
         // What the rows' multipliers say about the rows: a two-sided band's pair only in
         // its difference.
-        let lam_net = net_opposed(&lam, &opposed);
+        let lam_net = net_opposed(&lam, &opposed, 0.99 * mu);
         // The largest multiplier of a row the QP met (an elastic row's multiplier is the
         // penalty itself and says nothing about the row).
         let (lam_sat, sat_row) = map
@@ -1379,12 +1379,16 @@ fn finish<N: Nlp>(
 /// with the penalty that caps it: on the cartwheel's case 3, cold, a feasible point's
 /// right-hand closure band pair (both sides active, the remainder variable at the
 /// whole band) made `λ_sat` follow the penalty from 8.8e3 to 2.2e8 in 30 iterations.
-fn net_opposed(lam: &[f64], opposed: &[Option<usize>]) -> Vec<f64> {
+///
+/// Only pairs the QP met on both sides (multipliers under `cap`) are netted: an elastic
+/// row's multiplier is the penalty, and netting against it changed walk's path from its
+/// second iteration (357 iterations to converge on case 3 instead of 254).
+fn net_opposed(lam: &[f64], opposed: &[Option<usize>], cap: f64) -> Vec<f64> {
     lam.iter()
         .enumerate()
         .map(|(a, &la)| match opposed[a] {
-            Some(b) => (la - lam[b]).max(0.0),
-            None => la,
+            Some(b) if la.abs() < cap && lam[b].abs() < cap => (la - lam[b]).max(0.0),
+            _ => la,
         })
         .collect()
 }

@@ -1710,8 +1710,19 @@ fn a_filled_bands_pair_does_not_drive_the_penalty() {
 #[test]
 fn an_opposed_pair_keeps_its_net_multiplier() {
     let opposed = [Some(1), Some(0), None];
-    assert_eq!(net_opposed(&[7.0, 5.0, 3.0], &opposed), vec![2.0, 0.0, 3.0]);
-    assert_eq!(net_opposed(&[0.0, 4.0, 0.0], &opposed), vec![0.0, 4.0, 0.0]);
+    assert_eq!(
+        net_opposed(&[7.0, 5.0, 3.0], &opposed, 9.9),
+        vec![2.0, 0.0, 3.0]
+    );
+    assert_eq!(
+        net_opposed(&[0.0, 4.0, 0.0], &opposed, 9.9),
+        vec![0.0, 4.0, 0.0]
+    );
+    // An elastic side's multiplier is the penalty's: the pair is left as it is.
+    assert_eq!(
+        net_opposed(&[9.95, 3.0, 0.0], &opposed, 9.9),
+        vec![9.95, 3.0, 0.0]
+    );
 }
 
 /// `min (x − 10)²`, whose evaluation panics beyond `x = 3` (a bug anywhere below the
