@@ -1381,8 +1381,9 @@ fn finish<N: Nlp>(
 /// whole band) made `λ_sat` follow the penalty from 8.8e3 to 2.2e8 in 30 iterations.
 ///
 /// Only pairs the QP met on both sides (multipliers under `cap`) are netted: an elastic
-/// row's multiplier is the penalty, and netting against it changed walk's path from its
-/// second iteration (357 iterations to converge on case 3 instead of 254).
+/// row's multiplier is the penalty, not the row's, and netting the met side against it
+/// would hide that side's multiplier from `λ_sat`. (Far from feasible both sides of a
+/// band can be violated at once, while its remainder variable exceeds the band.)
 fn net_opposed(lam: &[f64], opposed: &[Option<usize>], cap: f64) -> Vec<f64> {
     lam.iter()
         .enumerate()
