@@ -5,26 +5,17 @@
 //! the plan's remainder estimates (at least their floor), as `Problem::variables` sets
 //! them; a band side's Bernstein rows of one index sum to `2 (r − tolerance)`.
 
-use multicontact::planner::PlanFile;
-use multicontact::problem::Problem;
 use multicontact::solver::Nlp;
 
+mod common;
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let Some(path) = args.get(1) else {
-        eprintln!("usage: band_fill PLAN.json [N]");
-        std::process::exit(2);
-    };
-    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(15);
-    let (pf, sc) = match PlanFile::load(std::path::Path::new(path)) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(e.exit_code());
-        }
-    };
-    let tol = sc.planner.closure_tolerance;
-    let pb = Problem::new(sc).expect("problem");
+    let (pf, pb) = common::plan_and_problem("band_fill PLAN.json [N]");
+    let n: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(15);
+    let tol = pb.sc.planner.closure_tolerance;
     let ev = pb.evaluate(&pb.variables(&pf.parameters), false);
     let mut fill: Vec<(f64, usize)> = (0..pb.rows.len())
         .filter(|&r| pb.rows[r].label.ends_with(" band upper #0"))

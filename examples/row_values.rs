@@ -2,23 +2,15 @@
 //! every row whose label contains TEXT (with the phase and interval), and of the
 //! epigraph remainder variables, for reading a stall's rows off a saved plan.
 
-use multicontact::planner::PlanFile;
-use multicontact::problem::Problem;
+mod common;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let (Some(path), Some(text)) = (args.get(1), args.get(2)) else {
-        eprintln!("usage: row_values PLAN.json TEXT");
+    const USAGE: &str = "row_values PLAN.json TEXT";
+    let (pf, pb) = common::plan_and_problem(USAGE);
+    let Some(text) = std::env::args().nth(2) else {
+        eprintln!("usage: {USAGE}");
         std::process::exit(2);
     };
-    let (pf, sc) = match PlanFile::load(std::path::Path::new(path)) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(e.exit_code());
-        }
-    };
-    let pb = Problem::new(sc).expect("problem");
     let ev = pb.evaluate(&pb.variables(&pf.parameters), false);
     for (i, row) in pb.rows.iter().enumerate() {
         if row.label.contains(text.as_str()) {

@@ -1,24 +1,14 @@
 //! `cargo run --release --example worst_rows -- PLAN.json [N]`: the N most violated rows
 //! of a saved plan (scaled by their units), for diagnosing a plan that did not converge.
 
-use multicontact::planner::PlanFile;
-use multicontact::problem::Problem;
+mod common;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let Some(path) = args.get(1) else {
-        eprintln!("usage: worst_rows PLAN.json [N]");
-        std::process::exit(2);
-    };
-    let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(15);
-    let (pf, sc) = match PlanFile::load(std::path::Path::new(path)) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(e.exit_code());
-        }
-    };
-    let pb = Problem::new(sc).expect("problem");
+    let (pf, pb) = common::plan_and_problem("worst_rows PLAN.json [N]");
+    let n: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(15);
     let ev = pb.evaluate(&pb.variables(&pf.parameters), false);
     let mut v: Vec<(f64, usize)> = ev
         .values
