@@ -355,7 +355,12 @@ fn solve_once<N: Nlp>(
     // constraints' curvature, so a warm start from a converged balance plan took
     // rejected steps of 3e-6 and 28 iterations to confirm it (5 at 1e-3; the cold
     // solve 36 → 18; 58 at 1e-2).
-    let opposed: Vec<Option<usize>> = (0..m).map(|r| nlp.opposed_row(r)).collect();
+    // `MULTICONTACT_NO_NET` keeps the QP's own multipliers, for comparing runs.
+    let opposed: Vec<Option<usize>> = if std::env::var_os("MULTICONTACT_NO_NET").is_some() {
+        vec![None; m]
+    } else {
+        (0..m).map(|r| nlp.opposed_row(r)).collect()
+    };
     let mut blocks: Vec<(BlockBfgs, Range<usize>)> = nlp
         .blocks()
         .into_iter()
