@@ -652,17 +652,22 @@ fn solve_once<N: Nlp>(
                 sol.z_in[map.in_pos[k]]
             };
         }
-        // What the rows' multipliers say about the rows: a two-sided band's pair only in
-        // its difference.
-        let lam_net = net_opposed(&lam, &opposed, 0.99 * mu);
         // The largest multiplier of a row the QP met (an elastic row's multiplier is the
-        // penalty itself and says nothing about the row).
-        let (lam_sat, sat_row) = map
-            .rows
-            .iter()
-            .filter(|&&r| lam[r].abs() < 0.99 * mu)
-            .map(|&r| (lam_net[r].abs(), r))
-            .fold((0.0f64, usize::MAX), |a, b| if b.0 > a.0 { b } else { a });
+        // penalty itself and says nothing about the row), for the penalty rules with a
+        // two-sided band's pair taken by its difference, which is all the QP fixes.
+        // The curvature weights keep the QP's multipliers and their own clip: a pair's
+        // curvature is its difference's either way, and netting them there only moved
+        // walk's case 3 onto a slower path (361 iterations instead of 254).
+        let lam_net = net_opposed(&lam, &opposed, 0.99 * mu);
+        let largest_met = |of: &[f64]| {
+            map.rows
+                .iter()
+                .filter(|&&r| lam[r].abs() < 0.99 * mu)
+                .map(|&r| (of[r].abs(), r))
+                .fold((0.0f64, usize::MAX), |a, b| if b.0 > a.0 { b } else { a })
+        };
+        let (lam_sat, sat_row) = largest_met(&lam_net);
+        let lam_clip = largest_met(&lam).0;
         let pred = model_cost_reduction(&cur, &qp, &sol.x, n, &blocks, &scale);
         // The KKT measures of the scaled NLP at the current point.
         let bounds = kkt::bound_multipliers(nlp, &cur, &map, &sol, &lo, &hi, radius);
@@ -1082,7 +1087,7 @@ fn solve_once<N: Nlp>(
             // curvature weight: clipped to the largest multiplier of a row the QP met.
             // Unclipped, walk's BFGS blocks grew to 1e8 × the cost's curvature and the
             // steps shrank to 1e-9.
-            let lam_b: Vec<f64> = lam_net.iter().map(|l| l.clamp(-lam_sat, lam_sat)).collect();
+            let lam_b: Vec<f64> = lam.iter().map(|l| l.clamp(-lam_clip, lam_clip)).collect();
             let t_curv = Instant::now();
             if let Some(window) = st
                 .curvature_window
@@ -1385,18 +1390,30 @@ fn finish<N: Nlp>(
 /// right-hand closure band pair (both sides active, the remainder variable at the
 /// whole band) made `λ_sat` follow the penalty from 8.8e3 to 2.2e8 in 30 iterations.
 ///
-/// Only pairs the QP met on both sides (multipliers under `cap`) are netted: an elastic
-/// row's multiplier is the penalty, not the row's, and netting the met side against it
-/// would hide that side's multiplier from `λ_sat`. (Far from feasible both sides of a
-/// band can be violated at once, while its remainder variable exceeds the band.)
+/// Only pairs the QP met and holds on both sides are netted: multipliers under `cap`
+/// (an elastic row's multiplier is the penalty, not the row's; far from feasible both
+/// sides of a band can be violated at once, while its remainder variable exceeds the
+/// band) and the smaller at least [`BOTH_SIDES`] of the larger (an inactive side's is
+/// the interior point's round-off, 1e-8 or so).
 fn net_opposed(lam: &[f64], opposed: &[Option<usize>], cap: f64) -> Vec<f64> {
     lam.iter()
         .enumerate()
         .map(|(a, &la)| match opposed[a] {
-            Some(b) if la.abs() < cap && lam[b].abs() < cap => (la - lam[b]).max(0.0),
+            Some(b) if both_sides_hold(la, lam[b], cap) => (la - lam[b]).max(0.0),
             _ => la,
         })
         .collect()
+}
+
+/// The smaller multiplier of an opposed pair that [`net_opposed`] takes for both sides
+/// held, relative to the larger: a degenerate pair's two are alike (85 and 83 in
+/// `tests::a_filled_bands_pair_does_not_drive_the_penalty`), an active row's inactive
+/// partner's are 1e-6 of it and less.
+const BOTH_SIDES: f64 = 1e-2;
+
+fn both_sides_hold(la: f64, lb: f64, cap: f64) -> bool {
+    let (small, large) = (la.abs().min(lb.abs()), la.abs().max(lb.abs()));
+    large < cap && small >= BOTH_SIDES * large && small > 0.0
 }
 
 /// Whether the point is feasible and the step's model has nothing left to gain: the

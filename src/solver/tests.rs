@@ -1714,14 +1714,15 @@ fn an_opposed_pair_keeps_its_net_multiplier() {
         net_opposed(&[7.0, 5.0, 3.0], &opposed, 9.9),
         vec![2.0, 0.0, 3.0]
     );
-    assert_eq!(
-        net_opposed(&[0.0, 4.0, 0.0], &opposed, 9.9),
-        vec![0.0, 4.0, 0.0]
-    );
     // An elastic side's multiplier is the penalty's: the pair is left as it is.
     assert_eq!(
         net_opposed(&[9.95, 3.0, 0.0], &opposed, 9.9),
         vec![9.95, 3.0, 0.0]
+    );
+    // One side active, the other's multiplier the interior point's round-off: as it is.
+    assert_eq!(
+        net_opposed(&[3.0, 1e-8, 0.0], &opposed, 9.9),
+        vec![3.0, 1e-8, 0.0]
     );
 }
 
