@@ -4,8 +4,6 @@
 //! Rows whose entries are far above the others dominate the filter's violation after
 //! any short step; climb's boundary acceleration rows read 3.4e4 against 1 for the
 //! position rows (docs/planner.md, session 33).
-use multicontact::planner::PlanFile;
-use multicontact::problem::Problem;
 use multicontact::trajectory::params::ParamKind;
 use std::collections::BTreeMap;
 
@@ -33,25 +31,10 @@ fn kind(label: &str) -> String {
         .join(" ")
 }
 
+mod common;
+
 fn main() {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: row_norms PLAN.json");
-        std::process::exit(2);
-    };
-    let (pf, sc) = match PlanFile::load(std::path::Path::new(&path)) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(e.exit_code());
-        }
-    };
-    let pb = match Problem::new(sc) {
-        Ok(pb) => pb,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(e.exit_code());
-        }
-    };
+    let (pf, pb) = common::plan_and_problem("row_norms PLAN.json");
     let ev = pb.evaluate(&pb.variables(&pf.parameters), true);
     let mut largest = vec![0.0f64; pb.rows.len()];
     for &(r, _, v) in &ev.jacobian {

@@ -17,5 +17,11 @@ pub fn plan_and_problem(usage: &str) -> (PlanFile, Problem) {
             std::process::exit(e.exit_code());
         }
     };
-    (pf, Problem::new(sc).expect("problem"))
+    match Problem::new(sc) {
+        Ok(pb) => (pf, pb),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(e.exit_code());
+        }
+    }
 }

@@ -57,7 +57,7 @@ pub fn solve<N: Nlp>(
         let run = std::panic::catch_unwind(AssertUnwindSafe(|| {
             solve_once(nlp, &x, &part_settings, &mut accepted, |it| {
                 seen.push(shift(it));
-                progress(&shift(it))
+                progress(&seen[seen.len() - 1])
             })
         }));
         let (mut part, stuck) = match run {
